@@ -1,0 +1,66 @@
+"""The contact law of PHYSICS.md §2, written once and used for every contact.
+
+Sign conventions (one place): ``en`` points from particle i to its partner; ``vc`` is the
+velocity of the partner's surface relative to i's surface at the contact point, so the
+tangential force on i is +(k_t ξ + γ_t v_t) with ξ = ∫ v_t dt (PHYSICS.md writes the same
+force as −(k_t ξ + γ_t v_t) with ξ and v_t of i relative to its partner). ``w_rel`` is
+ω_i − ω_j (ω_j = 0 for a wall).
+"""
+
+import taichi as ti
+
+vec3 = ti.types.vector(3, ti.f64)
+
+# Material constants of the law, one instance per engine (PHYSICS.md §2–3).
+LawParams = ti.types.struct(
+    hertz=ti.f64,  # 2Y/(3(1-nu^2)): rho = hertz * sqrt(R_eff)
+    kt=ti.f64,  # 4G/(2-nu): k_t = kt * sqrt(R_eff delta)
+    a_n=ti.f64,  # normal damping constant A_n [s]
+    a_t=ti.f64,  # tangential damping constant A_t [Pa s]
+)
+
+
+@ti.func
+def tangent_history(xi: vec3, en: vec3) -> vec3:
+    """ξ re-projected onto the current tangent plane, its magnitude kept (frame rotation,
+    as LAMMPS/LIGGGHTS 'tangential history' do)."""
+    mag = xi.norm()
+    proj = xi - xi.dot(en) * en
+    pmag = proj.norm()
+    out = vec3(0.0)
+    if pmag > 0.0:
+        out = proj * (mag / pmag)
+    return out
+
+
+@ti.func
+def contact_force(en: vec3, delta: ti.f64, vc: vec3, w_rel: vec3, r_eff: ti.f64,
+                  xi: vec3, mu_s: ti.f64, mu_r: ti.f64, law: ti.template(), dt: ti.f64):
+    """Forces of one contact with overlap delta > 0 (PHYSICS.md §2, Eqs. 3–6).
+
+    Returns (F^n on i, F^t on i, M^r on i, updated ξ). The torque of F^t about i's centre is
+    the caller's (lever arm R_i en, PHYSICS.md §2).
+    """
+    rho = law.hertz * ti.sqrt(r_eff)
+    sqrt_delta = ti.sqrt(delta)
+    delta_dot = -vc.dot(en)
+    # Eq. (3) viscoelastic Hertz, never attractive
+    fn_elastic = rho * delta * sqrt_delta
+    fn = ti.max(0.0, fn_elastic + 1.5 * law.a_n * rho * sqrt_delta * delta_dot)
+    # Eq. (4) Cundall–Strack with history and Coulomb cap
+    vt = vc - vc.dot(en) * en
+    xi_new = tangent_history(xi, en) + vt * dt
+    root = ti.sqrt(r_eff * delta)
+    kt = law.kt * root
+    ft = kt * xi_new + (law.a_t * root) * vt
+    ft_mag = ft.norm()
+    cap = mu_s * fn
+    if ft_mag > cap:
+        ft = ft * (cap / ft_mag)
+        xi_new = ft / kt  # slip: the stored spring matches the capped force
+    # Eq. (6) rolling resistance, directional constant torque (model A)
+    mr = vec3(0.0)
+    w_mag = w_rel.norm()
+    if w_mag > 0.0:
+        mr = -(mu_r * fn_elastic * r_eff / w_mag) * w_rel
+    return -fn * en, ft, mr, xi_new

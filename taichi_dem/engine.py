@@ -1,0 +1,106 @@
+"""The engine: particle state, neighbour list, walls, contact law and integrator, stepped
+together. The same object runs full systems and the single-collision tool."""
+
+
+import numpy as np
+import taichi as ti
+
+from .constants import Constants
+from .contact_law import LawParams, vec3
+from .forces import ForceField
+from .integrator import VelocityVerlet
+from .neighbors import NeighborList
+from .state import ParticleState
+from .walls import Wall
+
+Friction = ti.types.struct(mu_s=ti.f64, mu_r=ti.f64)
+
+
+class Engine:
+    """A DEM system of ``n`` spheres inside the box ``domain = (lo, hi)`` with ``walls``.
+
+    ``skin`` is the Verlet skin [m]; the list is rebuilt when a particle has moved more than
+    skin/2 since the last rebuild, or every ``rebuild_every`` steps when that is given.
+    """
+
+    def __init__(self, consts: Constants, n: int, domain, walls=(), *, skin: float,
+                 capacity: int, rebuild_every: int | None = None):
+        self.n = n
+        self.skin = skin
+        self.rebuild_every = rebuild_every
+        self.dt = consts.dt
+        self.time = 0.0
+        self.steps = 0
+        self.state = ParticleState(n)
+        cell = 2.0 * consts.radius + skin
+        self.nlist = NeighborList(n, capacity, domain[0], domain[1], cell, skin)
+        self.n_walls = len(walls)
+        self.walls = Wall.field(shape=max(1, self.n_walls))
+        self.wall_history = ti.Vector.field(3, ti.f64, (n, max(1, self.n_walls)))
+        self.law = LawParams.field(shape=())
+        self.pp_friction = Friction.field(shape=())
+        self.gravity = np.array([0.0, 0.0, -consts.gravity])
+        self.set_constants(consts)
+        for k, w in enumerate(walls):
+            self.set_wall(k, w)
+        self.forces = ForceField(self.state, self.nlist, self.walls, self.n_walls, self.law,
+                                 self.pp_friction, self.wall_history)
+        self.integrator = VelocityVerlet(self.state)
+
+    # -- configuration ------------------------------------------------------------
+    def set_constants(self, c: Constants) -> None:
+        """Material constants, friction of particle-particle contacts, dt and gravity."""
+        self.law[None] = dict(hertz=c.hertz_factor, kt=c.kt_factor, a_n=c.damping_normal,
+                              a_t=c.damping_tangential)
+        self.pp_friction[None] = dict(mu_s=c.mu_s_pp, mu_r=c.mu_r_pp)
+        self.dt = c.dt
+        self.gravity = np.array([0.0, 0.0, -c.gravity])
+
+    def set_wall(self, k: int, wall) -> None:
+        self.walls[k] = wall.as_struct()
+
+    def set_state(self, x, v=None, w=None, radius=None, mass=None, inertia=None,
+                  consts: Constants | None = None) -> None:
+        """Load a state (monodisperse defaults from ``consts``), clear all contact history,
+        build the neighbour list and evaluate the forces at t = 0."""
+        n = self.n
+        zeros = np.zeros((n, 3))
+        if consts is not None:
+            radius = np.full(n, consts.radius) if radius is None else radius
+            mass = np.full(n, consts.mass) if mass is None else mass
+            inertia = np.full(n, consts.inertia) if inertia is None else inertia
+        self.state.set(x=x, v=zeros if v is None else v, w=zeros if w is None else w,
+                       f=zeros, t=zeros, radius=radius, mass=mass, inertia=inertia)
+        self.nlist.clear_history()
+        self.wall_history.fill(0.0)
+        self.time = 0.0
+        self.steps = 0
+        self.nlist.rebuild(self.state.x, self.state.radius)
+        self._last_rebuild = 0
+        self.forces.compute(vec3(*self.gravity), 0.0)
+
+    # -- stepping -----------------------------------------------------------------
+    def _needs_rebuild(self) -> bool:
+        if self.rebuild_every is not None:
+            return self.steps - self._last_rebuild >= self.rebuild_every
+        return self.nlist.max_displacement(self.state.x) > 0.5 * self.skin
+
+    def step(self, nsteps: int = 1) -> None:
+        g = vec3(*self.gravity)
+        dt = self.dt
+        for _ in range(nsteps):
+            self.integrator.kick_drift(dt)
+            self.steps += 1
+            if self._needs_rebuild():
+                self.nlist.rebuild(self.state.x, self.state.radius)
+                self._last_rebuild = self.steps
+            self.forces.compute(g, dt)
+            self.integrator.kick(dt)
+            self.time += dt
+
+    # -- read-out -----------------------------------------------------------------
+    def get_state(self) -> dict[str, np.ndarray]:
+        out = self.state.get()
+        out.update({f"contact_{k}": v for k, v in self.nlist.export().items()})
+        out["wall_history"] = self.wall_history.to_numpy()
+        return out

@@ -1,0 +1,67 @@
+"""Force and torque on every particle: contacts with particles and walls, plus gravity.
+
+Each particle gathers the forces of its own contact slots in slot order (no atomics), so
+the sums are deterministic on any thread count. A pair is always evaluated in canonical
+orientation (lower id first), so both partners compute bit-identical forces and histories:
+F_ij = −F_ji exactly (Newton's third law to the last bit).
+"""
+
+
+import taichi as ti
+
+from .contact_law import contact_force, vec3
+from .walls import wall_contact
+
+
+@ti.data_oriented
+class ForceField:
+    def __init__(self, state, nlist, walls, n_walls, law, pp_friction, wall_history):
+        self.state, self.nlist, self.walls, self.law = state, nlist, walls, law
+        self.n_walls = n_walls
+        self.pp_friction = pp_friction  # struct field: mu_s, mu_r of particle-particle contacts
+        self.wall_history = wall_history  # ξ per particle and wall
+
+    @ti.kernel
+    def compute(self, gravity: vec3, dt: ti.f64):
+        x, v, w, f, t = ti.static(self.state.x, self.state.v, self.state.w, self.state.f, self.state.t)
+        radius, mass = ti.static(self.state.radius, self.state.mass)
+        count, partner, history = ti.static(self.nlist.count, self.nlist.partner, self.nlist.history)
+        for i in range(self.state.n):
+            ri = radius[i]
+            force = mass[i] * gravity
+            torque = vec3(0.0)
+            for s in range(count[i]):
+                j = partner[i, s]
+                a, b = ti.min(i, j), ti.max(i, j)
+                sign = 1.0 if i == a else -1.0
+                d = x[b] - x[a]
+                dist = d.norm()
+                delta = radius[a] + radius[b] - dist
+                if delta > 0.0:
+                    en = d / dist  # from a to b
+                    ra, rb = radius[a], radius[b]
+                    r_eff = ra * rb / (ra + rb)
+                    vc = v[b] - v[a] + w[b].cross(-rb * en) - w[a].cross(ra * en)
+                    fn, ft, mr, xi = contact_force(
+                        en, delta, vc, w[a] - w[b], r_eff, history[i, s],
+                        self.pp_friction[None].mu_s, self.pp_friction[None].mu_r, self.law[None], dt)
+                    history[i, s] = xi
+                    force += sign * (fn + ft)
+                    # lever arm R_i toward the contact point: R_i (sign en) × (sign ft)
+                    torque += (ri * en).cross(ft) + sign * mr
+                else:
+                    history[i, s] = vec3(0.0)  # contact open: history deleted
+            for k in ti.static(range(self.n_walls)):
+                delta, en, vw = wall_contact(self.walls[k], x[i], ri)
+                if delta > 0.0:
+                    vc = vw - v[i] - w[i].cross(ri * en)
+                    fn, ft, mr, xi = contact_force(
+                        en, delta, vc, w[i], ri, self.wall_history[i, k],
+                        self.walls[k].mu_s, self.walls[k].mu_r, self.law[None], dt)
+                    self.wall_history[i, k] = xi
+                    force += fn + ft
+                    torque += (ri * en).cross(ft) + mr
+                else:
+                    self.wall_history[i, k] = vec3(0.0)
+            f[i] = force
+            t[i] = torque

@@ -1,0 +1,190 @@
+"""Cell-list neighbour search with a Verlet skin and per-particle contact slots.
+
+Each particle owns ``capacity`` slots: the ids of all partners within R_i + R_j + skin
+(a full, symmetric list), sorted by partner id, and the tangential history ξ of each pair.
+On every rebuild the history is carried to the new list by matching partner ids (a merge
+of two sorted lists), so it survives any number of rebuilds. A particle with more
+candidates than slots raises ``ContactOverflowError`` — nothing is dropped silently.
+Binning is a counting sort (no per-cell capacity, so cells cannot overflow).
+"""
+
+
+import math
+
+import numpy as np
+import taichi as ti
+
+from .contact_law import vec3
+
+
+class ContactOverflowError(RuntimeError):
+    """More neighbours than contact slots."""
+
+
+class DomainError(RuntimeError):
+    """A particle outside the neighbour grid (it left the domain) or a non-finite position."""
+
+
+@ti.data_oriented
+class NeighborList:
+    def __init__(self, n: int, capacity: int, lo, hi, cell_size: float, skin: float):
+        self.n, self.capacity, self.skin = n, capacity, skin
+        self.lo = np.asarray(lo, dtype=np.float64)
+        extent = np.asarray(hi, dtype=np.float64) - self.lo
+        self.dims = tuple(max(1, int(math.ceil(e / cell_size))) for e in extent)
+        self.cell_size = float(max(cell_size, *(extent / np.array(self.dims))))
+        ncell = self.dims[0] * self.dims[1] * self.dims[2]
+        self.cell_count = ti.field(ti.i32, ncell)
+        self.cell_start = ti.field(ti.i32, ncell + 1)
+        self.cell_of = ti.field(ti.i32, n)
+        self.cell_particles = ti.field(ti.i32, n)
+        self.count = ti.field(ti.i32, n)  # active slots per particle
+        self.partner = ti.field(ti.i32, (n, capacity))
+        self.history = ti.Vector.field(3, ti.f64, (n, capacity))  # ξ per slot [m]
+        self.old_count = ti.field(ti.i32, n)
+        self.old_partner = ti.field(ti.i32, (n, capacity))
+        self.old_history = ti.Vector.field(3, ti.f64, (n, capacity))
+        self.x_ref = ti.Vector.field(3, ti.f64, n)  # positions at the last rebuild
+        self.max_candidates = ti.field(ti.i32, ())
+        self.outside = ti.field(ti.i32, ())
+        self.disp2 = ti.field(ti.f64, ())
+        self.nonfinite = ti.field(ti.i32, ())
+        self.rebuilds = 0
+
+    # -- binning -----------------------------------------------------------------
+    @ti.func
+    def _cell_coords(self, p: vec3, lo: vec3, h: ti.f64):
+        return ti.cast(ti.floor((p - lo) / h), ti.i32)
+
+    @ti.kernel
+    def _bin(self, x: ti.template(), lo: vec3, h: ti.f64):
+        nx, ny, nz = ti.static(self.dims)
+        for c in self.cell_count:
+            self.cell_count[c] = 0
+        self.outside[None] = 0
+        self.nonfinite[None] = 0
+        for i in range(self.n):
+            if not (x[i].norm_sqr() < 1e300):
+                self.nonfinite[None] = i + 1
+            c = self._cell_coords(x[i], lo, h)
+            if not (0 <= c[0] < nx and 0 <= c[1] < ny and 0 <= c[2] < nz):
+                self.outside[None] = i + 1
+                c = ti.max(ti.min(c, ti.Vector([nx - 1, ny - 1, nz - 1])), 0)
+            lin = (c[2] * ny + c[1]) * nx + c[0]
+            self.cell_of[i] = lin
+            ti.atomic_add(self.cell_count[lin], 1)
+
+    @ti.kernel
+    def _scan(self):
+        ti.loop_config(serialize=True)
+        self.cell_start[0] = 0
+        for c in range(self.cell_count.shape[0]):
+            self.cell_start[c + 1] = self.cell_start[c] + self.cell_count[c]
+            self.cell_count[c] = 0
+
+    @ti.kernel
+    def _fill(self):
+        for i in range(self.n):
+            lin = self.cell_of[i]
+            k = ti.atomic_add(self.cell_count[lin], 1)
+            self.cell_particles[self.cell_start[lin] + k] = i
+
+    # -- list building and history carry ----------------------------------------------
+    @ti.kernel
+    def _save_old(self):
+        for i, s in self.partner:
+            self.old_partner[i, s] = self.partner[i, s]
+            self.old_history[i, s] = self.history[i, s]
+        for i in range(self.n):
+            self.old_count[i] = self.count[i]
+
+    @ti.kernel
+    def _build(self, x: ti.template(), radius: ti.template(), skin: ti.f64):
+        nx, ny, nz = ti.static(self.dims)
+        cap = ti.static(self.capacity)
+        self.max_candidates[None] = 0
+        for i in range(self.n):
+            lin = self.cell_of[i]
+            cx = lin % nx
+            cy = (lin // nx) % ny
+            cz = lin // (nx * ny)
+            found = 0
+            for dz, dy, dx in ti.static(ti.ndrange((-1, 2), (-1, 2), (-1, 2))):
+                ox, oy, oz = cx + dx, cy + dy, cz + dz
+                if 0 <= ox < nx and 0 <= oy < ny and 0 <= oz < nz:
+                    nc = (oz * ny + oy) * nx + ox
+                    for k in range(self.cell_start[nc], self.cell_start[nc + 1]):
+                        j = self.cell_particles[k]
+                        if j != i:
+                            if (x[j] - x[i]).norm() < radius[i] + radius[j] + skin:
+                                if found < cap:
+                                    self.partner[i, found] = j
+                                found += 1
+            ti.atomic_max(self.max_candidates[None], found)
+            m = ti.min(found, cap)
+            # insertion sort by partner id: slot order independent of thread timing
+            for a in range(1, m):
+                key = self.partner[i, a]
+                b = a - 1
+                while b >= 0 and self.partner[i, b] > key:
+                    self.partner[i, b + 1] = self.partner[i, b]
+                    b -= 1
+                self.partner[i, b + 1] = key
+            # carry ξ from the old sorted list by partner id (merge)
+            p = 0
+            n_old = self.old_count[i]
+            for s in range(m):
+                j = self.partner[i, s]
+                while p < n_old and self.old_partner[i, p] < j:
+                    p += 1
+                xi = vec3(0.0)
+                if p < n_old and self.old_partner[i, p] == j:
+                    xi = self.old_history[i, p]
+                self.history[i, s] = xi
+            self.count[i] = m
+            self.x_ref[i] = x[i]
+
+    @ti.kernel
+    def max_displacement(self, x: ti.template()) -> ti.f64:
+        """Largest displacement since the last rebuild (NaN-safe: NaN counts as huge)."""
+        self.disp2[None] = 0.0
+        for i in range(self.n):
+            r = (x[i] - self.x_ref[i]).norm_sqr()
+            if not (r <= 1e300):
+                r = 1e300
+            ti.atomic_max(self.disp2[None], r)
+        return ti.sqrt(self.disp2[None])
+
+    def rebuild(self, x, radius) -> None:
+        """Rebuild the lists from positions ``x``; raise on overflow or a particle outside."""
+        self._bin(x, vec3(*self.lo), self.cell_size)
+        bad = int(self.nonfinite[None])
+        if bad:
+            raise DomainError(f"particle {bad - 1} has a non-finite position (NaN or inf): the run diverged")
+        out = int(self.outside[None])
+        if out:
+            p = x[out - 1]
+            raise DomainError(
+                f"particle {out - 1} at ({p[0]:.6g}, {p[1]:.6g}, {p[2]:.6g}) m left the domain "
+                f"[{self.lo.tolist()}, {(self.lo + self.cell_size * np.array(self.dims)).tolist()}]"
+            )
+        self._scan()
+        self._fill()
+        self._save_old()
+        self._build(x, radius, self.skin)
+        self.rebuilds += 1
+        found = int(self.max_candidates[None])
+        if found > self.capacity:
+            raise ContactOverflowError(
+                f"a particle has {found} neighbours within the skin but only "
+                f"{self.capacity} contact slots; raise numerics.contact_capacity"
+            )
+
+    def clear_history(self) -> None:
+        self.count.fill(0)
+        self.history.fill(0.0)
+        self.partner.fill(0)
+
+    def export(self) -> dict[str, np.ndarray]:
+        return {"count": self.count.to_numpy(), "partner": self.partner.to_numpy(),
+                "history": self.history.to_numpy()}

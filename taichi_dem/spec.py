@@ -1,0 +1,172 @@
+"""Run specification: strict pydantic models for the JSON entries in ``registry/``.
+
+Every model forbids unknown keys. All quantities are SI (m, kg, s, Pa); ratios are
+dimensionless. ``load_spec`` reads a JSON file, applies ``--set dotted.key=value``
+overrides and validates the result with the same models, raising :class:`SpecError`
+with one message that names the file, the field and the reason.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+Positive = Field(gt=0)
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class Particles(_Strict):
+    """Monodisperse spheres."""
+
+    count: int = Field(gt=0, description="number of particles")
+    diameter: float = Field(gt=0, description="particle diameter d_p [m]")
+    density: float = Field(gt=0, description="material density [kg/m^3]")
+
+
+class Material(_Strict):
+    """Elastic and dissipative constants shared by particles and walls (PHYSICS.md §2–4)."""
+
+    youngs_modulus: float = Field(gt=0, description="Young's modulus Y [Pa]")
+    poisson_ratio: float = Field(gt=-1.0, lt=0.5, description="Poisson's ratio nu [-]")
+    restitution: float = Field(description="normal restitution coefficient eps at v_ref, in (0, 1]")
+    reference_velocity: float = Field(
+        default=1.0, gt=0, description="impact speed v_ref of eps and of t_col [m/s]"
+    )
+
+    @field_validator("restitution")
+    @classmethod
+    def _restitution_range(cls, value: float) -> float:
+        if not 0.0 < value <= 1.0:
+            raise ValueError(f"must lie in (0, 1], got {value}")
+        return value
+
+
+class ContactFriction(_Strict):
+    """Coulomb sliding and rolling-resistance coefficients of one contact type."""
+
+    sliding: float = Field(ge=0, description="sliding friction mu_s [-]")
+    rolling: float = Field(ge=0, description="rolling friction mu_r [-]")
+
+
+class Friction(_Strict):
+    particle_particle: ContactFriction
+    particle_wall: ContactFriction
+
+
+class Numerics(_Strict):
+    """Time step, neighbour search and backend settings."""
+
+    dt_fraction: float = Field(
+        default=30.0, ge=10.0, description="dt = t_col / dt_fraction (PHYSICS.md §4)"
+    )
+    skin_fraction: float = Field(
+        default=0.1, gt=0, le=1.0, description="Verlet skin as a fraction of the diameter"
+    )
+    contact_capacity: int = Field(
+        default=24, ge=4, le=128, description="neighbour/contact slots per particle"
+    )
+    arch: Literal["cpu", "gpu", "auto"] = Field(default="cpu", description="Taichi backend")
+    cpu_threads: int | None = Field(default=None, ge=1, description="CPU threads (None: all)")
+    precision: Literal["float64"] = Field(
+        default="float64",
+        description="floating-point type of velocities, forces and history (positions are always float64)",
+    )
+    seed: int = Field(default=0, ge=0, description="seed of every random choice of a run")
+
+
+class RunSpec(_Strict):
+    """A run: the sections needed by the engine and by ``taichi_dem.collide``."""
+
+    name: str = Field(default="unnamed", min_length=1)
+    description: str = ""
+    particles: Particles
+    material: Material
+    friction: Friction
+    numerics: Numerics = Numerics()
+    gravity: float = Field(default=9.81, ge=0, description="gravitational acceleration along -z [m/s^2]")
+
+
+class SpecError(Exception):
+    """A run spec that cannot be used; ``str()`` is the one message shown to the user."""
+
+
+def _format_validation(source: str, err: ValidationError) -> str:
+    lines = []
+    for e in err.errors():
+        field = ".".join(str(p) for p in e["loc"]) or "(top level)"
+        msg = e["msg"]
+        if e["type"] == "extra_forbidden":
+            msg = "unknown key"
+        elif e["type"] == "missing":
+            msg = "required field is missing"
+        elif msg.startswith("Value error, "):
+            msg = msg[len("Value error, "):]
+        lines.append(f"{source}: field '{field}': {msg}")
+    return "\n".join(lines)
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """Split ``dotted.key=value``; the value is read as JSON, else kept as a string."""
+    if "=" not in text:
+        raise SpecError(f"--set {text!r}: expected dotted.key=value")
+    key, raw = text.split("=", 1)
+    path = [p for p in key.strip().split(".")]
+    if not all(path):
+        raise SpecError(f"--set {text!r}: empty key component")
+    try:
+        value = json.loads(raw)
+    except json.JSONDecodeError:
+        value = raw
+    return path, value
+
+
+def apply_overrides(data: dict, overrides: list[str]) -> dict:
+    """Return a copy of ``data`` with each ``dotted.key=value`` set (creating sections)."""
+    data = json.loads(json.dumps(data))
+    for text in overrides:
+        path, value = parse_override(text)
+        node = data
+        for part in path[:-1]:
+            child = node.get(part)
+            if child is None:
+                child = node[part] = {}
+            if not isinstance(child, dict):
+                raise SpecError(f"--set {text!r}: '{part}' is not a section")
+            node = child
+        node[path[-1]] = value
+    return data
+
+
+def validate_spec(data: dict, source: str = "spec", model: type[BaseModel] = RunSpec):
+    """Validate a dict against ``model``; raise SpecError naming field and reason."""
+    if not isinstance(data, dict):
+        raise SpecError(f"{source}: the top level must be a JSON object")
+    try:
+        return model.model_validate(data)
+    except ValidationError as err:
+        raise SpecError(_format_validation(source, err)) from None
+
+
+def read_json(path: str | Path) -> dict:
+    """Read a JSON spec file, with SpecError for a missing file or malformed JSON."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise SpecError(f"{path}: cannot read: {err.strerror}") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as err:
+        raise SpecError(f"{path}: malformed JSON at line {err.lineno}, column {err.colno}: {err.msg}") from None
+
+
+def load_spec(path: str | Path, overrides: list[str] | None = None, model: type[BaseModel] = RunSpec):
+    """Read, override and validate a spec file."""
+    data = apply_overrides(read_json(path), overrides or [])
+    return validate_spec(data, str(path), model)
