@@ -33,7 +33,7 @@ class Engine:
         self.steps = 0
         self.state = ParticleState(n)
         cell = 2.0 * consts.radius + skin
-        self.nlist = NeighborList(n, capacity, domain[0], domain[1], cell, skin)
+        self.nlist = NeighborList(n, capacity, domain[0], domain[1], cell, skin, self.state.serial)
         self.n_walls = len(walls)
         self.walls = Wall.field(shape=max(1, self.n_walls))
         self.wall_history = ti.Vector.field(3, ti.f64, (n, max(1, self.n_walls)))
@@ -45,7 +45,7 @@ class Engine:
             self.set_wall(k, w)
         self.forces = ForceField(self.state, self.nlist, self.walls, self.n_walls, self.law,
                                  self.pp_friction, self.wall_history)
-        self.integrator = VelocityVerlet(self.state)
+        self.integrator = VelocityVerlet(self.state, self.nlist.x_ref)
 
     # -- configuration ------------------------------------------------------------
     def set_constants(self, c: Constants) -> None:
@@ -80,23 +80,25 @@ class Engine:
         self.forces.compute(vec3(*self.gravity), 0.0)
 
     # -- stepping -----------------------------------------------------------------
-    def _needs_rebuild(self) -> bool:
-        if self.rebuild_every is not None:
-            return self.steps - self._last_rebuild >= self.rebuild_every
-        return self.nlist.max_displacement(self.state.x) > 0.5 * self.skin
-
     def step(self, nsteps: int = 1) -> None:
+        """Advance ``nsteps`` velocity-Verlet steps, rebuilding the neighbour list when a
+        particle has moved more than half the skin (or every ``rebuild_every`` steps)."""
         g = vec3(*self.gravity)
         dt = self.dt
-        for _ in range(nsteps):
-            self.integrator.kick_drift(dt)
+        for k in range(nsteps):
+            moved = self.integrator.kicks_drift(dt, 1 if k == 0 else 2)
             self.steps += 1
-            if self._needs_rebuild():
+            if self.rebuild_every is not None:
+                due = self.steps - self._last_rebuild >= self.rebuild_every
+            else:
+                due = moved > 0.5 * self.skin
+            if due:
                 self.nlist.rebuild(self.state.x, self.state.radius)
                 self._last_rebuild = self.steps
             self.forces.compute(g, dt)
-            self.integrator.kick(dt)
             self.time += dt
+        if nsteps > 0:
+            self.integrator.kick(dt)
 
     # -- read-out -----------------------------------------------------------------
     def get_state(self) -> dict[str, np.ndarray]:

@@ -26,6 +26,7 @@ class ForceField:
         x, v, w, f, t = ti.static(self.state.x, self.state.v, self.state.w, self.state.f, self.state.t)
         radius, mass = ti.static(self.state.radius, self.state.mass)
         count, partner, history = ti.static(self.nlist.count, self.nlist.partner, self.nlist.history)
+        ti.loop_config(serialize=self.state.serial)
         for i in range(self.state.n):
             ri = radius[i]
             force = mass[i] * gravity

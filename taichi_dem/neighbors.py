@@ -27,13 +27,17 @@ class DomainError(RuntimeError):
 
 @ti.data_oriented
 class NeighborList:
-    def __init__(self, n: int, capacity: int, lo, hi, cell_size: float, skin: float):
-        self.n, self.capacity, self.skin = n, capacity, skin
+    MAX_CELLS = 50_000_000
+
+    def __init__(self, n: int, capacity: int, lo, hi, cell_size: float, skin: float, serial: bool = False):
+        self.n, self.capacity, self.skin, self.serial = n, capacity, skin, serial
         self.lo = np.asarray(lo, dtype=np.float64)
         extent = np.asarray(hi, dtype=np.float64) - self.lo
         self.dims = tuple(max(1, int(math.ceil(e / cell_size))) for e in extent)
         self.cell_size = float(max(cell_size, *(extent / np.array(self.dims))))
         ncell = self.dims[0] * self.dims[1] * self.dims[2]
+        if ncell > self.MAX_CELLS:
+            raise ValueError(f"neighbour grid of {self.dims} cells is too large: shrink the domain")
         self.cell_count = ti.field(ti.i32, ncell)
         self.cell_start = ti.field(ti.i32, ncell + 1)
         self.cell_of = ti.field(ti.i32, n)
@@ -47,7 +51,6 @@ class NeighborList:
         self.x_ref = ti.Vector.field(3, ti.f64, n)  # positions at the last rebuild
         self.max_candidates = ti.field(ti.i32, ())
         self.outside = ti.field(ti.i32, ())
-        self.disp2 = ti.field(ti.f64, ())
         self.nonfinite = ti.field(ti.i32, ())
         self.rebuilds = 0
 
@@ -63,6 +66,7 @@ class NeighborList:
             self.cell_count[c] = 0
         self.outside[None] = 0
         self.nonfinite[None] = 0
+        ti.loop_config(serialize=self.serial)
         for i in range(self.n):
             if not (x[i].norm_sqr() < 1e300):
                 self.nonfinite[None] = i + 1
@@ -84,6 +88,7 @@ class NeighborList:
 
     @ti.kernel
     def _fill(self):
+        ti.loop_config(serialize=self.serial)
         for i in range(self.n):
             lin = self.cell_of[i]
             k = ti.atomic_add(self.cell_count[lin], 1)
@@ -103,6 +108,7 @@ class NeighborList:
         nx, ny, nz = ti.static(self.dims)
         cap = ti.static(self.capacity)
         self.max_candidates[None] = 0
+        ti.loop_config(serialize=self.serial)
         for i in range(self.n):
             lin = self.cell_of[i]
             cx = lin % nx
@@ -143,17 +149,6 @@ class NeighborList:
                 self.history[i, s] = xi
             self.count[i] = m
             self.x_ref[i] = x[i]
-
-    @ti.kernel
-    def max_displacement(self, x: ti.template()) -> ti.f64:
-        """Largest displacement since the last rebuild (NaN-safe: NaN counts as huge)."""
-        self.disp2[None] = 0.0
-        for i in range(self.n):
-            r = (x[i] - self.x_ref[i]).norm_sqr()
-            if not (r <= 1e300):
-                r = 1e300
-            ti.atomic_max(self.disp2[None], r)
-        return ti.sqrt(self.disp2[None])
 
     def rebuild(self, x, radius) -> None:
         """Rebuild the lists from positions ``x``; raise on overflow or a particle outside."""

@@ -14,8 +14,12 @@ class ParticleState:
     VECTORS = ("x", "v", "w", "f", "t")
     SCALARS = ("radius", "mass", "inertia")
 
+    # below this many particles, loops run on one thread: a parallel launch costs more
+    SERIAL_BELOW = 256
+
     def __init__(self, n: int):
         self.n = n
+        self.serial = n < self.SERIAL_BELOW
         self.x = ti.Vector.field(3, ti.f64, n)  # position [m]
         self.v = ti.Vector.field(3, ti.f64, n)  # velocity [m/s]
         self.w = ti.Vector.field(3, ti.f64, n)  # angular velocity [rad/s]
