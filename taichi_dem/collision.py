@@ -73,7 +73,9 @@ def collide(spec: RunSpec, partner: str, vn: float, vt: float = 0.0, omega: floa
         deltas.append(d)
         if d > 0:
             f = eng.state.f.to_numpy()[0]
-            fn, ft = abs(f[2]), np.hypot(f[0], f[1])
+            en = np.array([0.0, 0.0, 1.0]) if partner == "wall" else (xs[0] - xs[1]) / np.linalg.norm(xs[0] - xs[1])
+            fn = abs(f @ en)
+            ft = np.linalg.norm(f - (f @ en) * en)
             if ft > 0:
                 ratio = max(ratio, np.inf if fn == 0 or mu_s == 0 else ft / (mu_s * fn))
         if d <= 0 and len(deltas) > 2:

@@ -34,10 +34,11 @@ def tangent_history(xi: vec3, en: vec3) -> vec3:
 
 
 @ti.func
-def contact_force(en: vec3, delta: ti.f64, vc: vec3, w_rel: vec3, r_eff: ti.f64,
+def contact_force(en: vec3, delta: ti.f64, vc: vec3, w_rel: vec3, r_eff: ti.f64, i_eff: ti.f64,
                   xi: vec3, mu_s: ti.f64, mu_r: ti.f64, law: ti.template(), dt: ti.f64):
     """Forces of one contact with overlap delta > 0 (PHYSICS.md §2, Eqs. 3–6).
 
+    ``i_eff`` is the effective moment of inertia of the pair (I_i I_j/(I_i + I_j); a wall: I_i).
     Returns (F^n on i, F^t on i, M^r on i, updated ξ). The torque of F^t about i's centre is
     the caller's (lever arm R_i en, PHYSICS.md §2).
     """
@@ -58,9 +59,12 @@ def contact_force(en: vec3, delta: ti.f64, vc: vec3, w_rel: vec3, r_eff: ti.f64,
     if ft_mag > cap:
         ft = ft * (cap / ft_mag)
         xi_new = ft / kt  # slip: the stored spring matches the capped force
-    # Eq. (6) rolling resistance, directional constant torque (model A)
+    # Eq. (6) rolling resistance, directional constant torque (model A), capped so that it
+    # cannot reverse w_rel within one step (|M_r| <= I_eff |w_rel| / dt): this removes the
+    # model's sign-flip chatter at rest, which otherwise creeps (see tests/test_rolling.py)
     mr = vec3(0.0)
     w_mag = w_rel.norm()
     if w_mag > 0.0:
-        mr = -(mu_r * fn_elastic * r_eff / w_mag) * w_rel
+        m_roll = ti.min(mu_r * fn_elastic * r_eff, i_eff * w_mag / dt)
+        mr = -(m_roll / w_mag) * w_rel
     return -fn * en, ft, mr, xi_new

@@ -24,7 +24,7 @@ class ForceField:
     @ti.kernel
     def compute(self, gravity: vec3, dt: ti.f64):
         x, v, w, f, t = ti.static(self.state.x, self.state.v, self.state.w, self.state.f, self.state.t)
-        radius, mass = ti.static(self.state.radius, self.state.mass)
+        radius, mass, inertia = ti.static(self.state.radius, self.state.mass, self.state.inertia)
         count, partner, history = ti.static(self.nlist.count, self.nlist.partner, self.nlist.history)
         ti.loop_config(serialize=self.state.serial)
         for i in range(self.state.n):
@@ -42,9 +42,10 @@ class ForceField:
                     en = d / dist  # from a to b
                     ra, rb = radius[a], radius[b]
                     r_eff = ra * rb / (ra + rb)
+                    i_eff = inertia[a] * inertia[b] / (inertia[a] + inertia[b])
                     vc = v[b] - v[a] + w[b].cross(-rb * en) - w[a].cross(ra * en)
                     fn, ft, mr, xi = contact_force(
-                        en, delta, vc, w[a] - w[b], r_eff, history[i, s],
+                        en, delta, vc, w[a] - w[b], r_eff, i_eff, history[i, s],
                         self.pp_friction[None].mu_s, self.pp_friction[None].mu_r, self.law[None], dt)
                     history[i, s] = xi
                     force += sign * (fn + ft)
@@ -57,7 +58,7 @@ class ForceField:
                 if delta > 0.0:
                     vc = vw - v[i] - w[i].cross(ri * en)
                     fn, ft, mr, xi = contact_force(
-                        en, delta, vc, w[i], ri, self.wall_history[i, k],
+                        en, delta, vc, w[i], ri, inertia[i], self.wall_history[i, k],
                         self.walls[k].mu_s, self.walls[k].mu_r, self.law[None], dt)
                     self.wall_history[i, k] = xi
                     force += fn + ft

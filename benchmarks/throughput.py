@@ -1,0 +1,85 @@
+"""Throughput of a settled dense bed of paper particles on one backend.
+
+    python benchmarks/throughput.py [--n 20000] [--steps 1000] [--repeats 3] [--arch cpu]
+
+Builds an FCC bed of n particles (PHYSICS.md §5 material, dt = t_col/30) in a square box
+of plane walls, settles it under gravity, then times blocks of steps. Prints a table and
+one JSON line (median over the repeats).
+"""
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def build_bed(n, spec, consts):
+    from taichi_dem.engine import Engine
+    from taichi_dem.packing import fcc_block
+    from taichi_dem.walls import PlaneWall
+
+    d = spec.particles.diameter
+    side = 47 * d  # about the paper's silo cross-section (28.2 mm)
+    x = fcc_block(n, d, (0.0, 0.0), (side, side), 0.0, spacing=1.0, jitter=0.01, seed=spec.numerics.seed)
+    top = x[:, 2].max() + 2 * d
+    mu_s, mu_r = consts.mu_s_pw, consts.mu_r_pw
+    walls = [PlaneWall((0, 0, 0), (0, 0, 1), mu_s, mu_r),
+             PlaneWall((0, 0, 0), (1, 0, 0), mu_s, mu_r), PlaneWall((side, 0, 0), (-1, 0, 0), mu_s, mu_r),
+             PlaneWall((0, 0, 0), (0, 1, 0), mu_s, mu_r), PlaneWall((0, side, 0), (0, -1, 0), mu_s, mu_r)]
+    eng = Engine(consts, n, ([-d, -d, -d], [side + d, side + d, top + 2 * d]), walls,
+                 skin=spec.numerics.skin_fraction * d, capacity=spec.numerics.contact_capacity)
+    eng.set_state(x, consts=consts)
+    return eng
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--n", type=int, default=20000)
+    parser.add_argument("--steps", type=int, default=1000)
+    parser.add_argument("--settle", type=int, default=2000)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--arch", default="cpu")
+    parser.add_argument("--threads", type=int, default=None)
+    args = parser.parse_args(argv)
+
+    from taichi_dem import backend
+    used = backend.init(args.arch, args.threads)
+    from taichi_dem.constants import derive
+    from taichi_dem.spec import load_spec
+
+    spec = load_spec(ROOT / "registry" / "paper_baseline.json")
+    consts = derive(spec)
+    eng = build_bed(args.n, spec, consts)
+    t0 = time.perf_counter()
+    eng.step(args.settle)
+    settle_s = time.perf_counter() - t0
+    counts = eng.nlist.count.to_numpy()
+    rates = []
+    for _ in range(args.repeats):
+        r0 = eng.nlist.rebuilds
+        t0 = time.perf_counter()
+        eng.step(args.steps)
+        elapsed = time.perf_counter() - t0
+        rates.append(args.steps / elapsed)
+        print(f"  {args.steps} steps in {elapsed:.2f} s: {rates[-1]:.1f} steps/s, "
+              f"{rates[-1] * args.n / 1e6:.2f} M particle-steps/s, {eng.nlist.rebuilds - r0} rebuilds",
+              file=sys.stderr)
+    ke = 0.5 * (eng.state.get()["mass"] * (eng.state.get()["v"] ** 2).sum(axis=1)).sum()
+    med = statistics.median(rates)
+    result = {"n": args.n, "backend": used, "threads": args.threads, "steps": args.steps,
+              "steps_per_s": med, "particle_steps_per_s": med * args.n,
+              "neighbours_per_particle": float(np.mean(counts)), "settle_seconds": settle_s,
+              "kinetic_energy_J": float(ke)}
+    print(f"{'particles':>10} {'backend':>8} {'steps/s':>10} {'M p-steps/s':>12} {'nbrs/p':>7}")
+    print(f"{args.n:>10} {used:>8} {med:>10.1f} {med * args.n / 1e6:>12.2f} {np.mean(counts):>7.2f}")
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()

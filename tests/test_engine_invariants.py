@@ -1,0 +1,104 @@
+"""Engine-wide invariants: history across rebuilds, Newton's third law, determinism,
+and loud failures for overflow, particles leaving the domain and NaN."""
+
+import numpy as np
+import pytest
+
+from taichi_dem.constants import derive
+from taichi_dem.engine import Engine
+from taichi_dem.neighbors import ContactOverflowError, DomainError
+from taichi_dem.packing import fcc_block
+from taichi_dem.walls import PlaneWall
+
+from conftest import spec_with
+
+N = 300
+
+
+def box_walls(c, lo, hi):
+    mu_s, mu_r = c.mu_s_pw, c.mu_r_pw
+    return [PlaneWall((lo[0], 0, 0), (1, 0, 0), mu_s, mu_r), PlaneWall((hi[0], 0, 0), (-1, 0, 0), mu_s, mu_r),
+            PlaneWall((0, lo[1], 0), (0, 1, 0), mu_s, mu_r), PlaneWall((0, hi[1], 0), (0, -1, 0), mu_s, mu_r),
+            PlaneWall((0, 0, lo[2]), (0, 0, 1), mu_s, mu_r), PlaneWall((0, 0, hi[2]), (0, 0, -1), mu_s, mu_r)]
+
+
+def dense_cluster(c, seed, speed=0.05, box=40.0):
+    """N slightly overlapping spheres in the middle of a closed box, random velocities and
+    spins with zero total momentum."""
+    d = 2 * c.radius
+    lo, hi = np.array([-box * d] * 3), np.array([box * d] * 3)
+    x = fcc_block(N, d, (-4 * d, -4 * d), (4 * d, 4 * d), -4 * d, spacing=0.995, jitter=0.002, seed=seed)
+    rng = np.random.default_rng(seed)
+    v = rng.normal(0, speed, (N, 3))
+    v -= v.mean(axis=0)
+    w = rng.normal(0, speed / c.radius, (N, 3))
+    return x, v, w, (lo, hi)
+
+
+def make_engine(c, domain, **kw):
+    return Engine(c, N, domain, box_walls(c, *domain), skin=0.1 * 2 * c.radius, capacity=24, **kw)
+
+
+def test_history_survives_rebuilds():
+    c = derive(spec_with())  # a bed under gravity in a tight box: contacts persist
+    x, v, w, dom = dense_cluster(c, seed=1, speed=0.1, box=4.5)
+    runs = {}
+    for label, every in (("every step", 1), ("trigger", None)):
+        eng = make_engine(c, dom, rebuild_every=every)
+        eng.set_state(x, v, w, consts=c)
+        eng.step(1500)
+        runs[label] = (eng.get_state(), eng.nlist.rebuilds)
+    a, b = runs["every step"][0], runs["trigger"][0]
+    assert runs["every step"][1] == 1501 and 2 < runs["trigger"][1] < 200
+    assert np.abs(a["contact_history"]).max() > 0  # tangential springs were loaded
+    for key in ("x", "v", "w"):
+        np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-18)
+
+
+def test_momentum_conserved_without_gravity():
+    c = derive(spec_with("gravity=0"))
+    x, v, w, dom = dense_cluster(c, seed=2, speed=0.2)
+    eng = make_engine(c, dom)
+    eng.set_state(x, v, w, consts=c)
+    m = eng.state.get()["mass"][:, None]
+    p0 = (m * v).sum(axis=0)
+    scale = (m * np.abs(v)).sum()
+    for _ in range(10):
+        eng.step(200)
+        s = eng.get_state()
+        assert not s["wall_history"].any() and np.abs(s["x"]).max() < 30 * c.radius  # no wall touched
+        assert np.abs((m * s["v"]).sum(axis=0) - p0).max() < 1e-14 * scale
+    assert (eng.get_state()["contact_count"] > 0).any()
+
+
+def test_same_spec_same_seed_bitwise_identical():
+    c = derive(spec_with())
+    states = []
+    for _ in range(2):
+        x, v, w, dom = dense_cluster(c, seed=3, box=6.0)
+        eng = make_engine(c, dom)
+        eng.set_state(x, v, w, consts=c)
+        eng.step(800)
+        states.append(eng.get_state())
+    for key in states[0]:
+        assert np.array_equal(states[0][key], states[1][key]), key
+
+
+def test_contact_overflow_is_loud():
+    c = derive(spec_with("gravity=0"))
+    x, v, w, dom = dense_cluster(c, seed=4)
+    eng = Engine(c, N, dom, skin=0.2 * c.radius, capacity=6)
+    with pytest.raises(ContactOverflowError, match="contact_capacity"):
+        eng.set_state(x, v, w, consts=c)
+
+
+def test_leaving_the_domain_and_nan_are_loud():
+    c = derive(spec_with("gravity=0"))
+    r = c.radius
+    eng = Engine(c, 2, ([-10 * r] * 3, [10 * r] * 3), skin=0.2 * r, capacity=4)
+    eng.set_state(np.array([[0.0, 0.0, 0.0], [5 * r, 0, 0]]), np.array([[100.0, 0, 0], [0, 0, 0]]), consts=c)
+    with pytest.raises(DomainError, match="left the domain"):
+        eng.step(100)
+    eng.set_state(np.array([[0.0, 0.0, 0.0], [5 * r, 0, 0]]), np.array([[np.nan, 0, 0], [0, 0, 0]]), consts=c)
+    with pytest.raises(DomainError, match="non-finite"):
+        eng.step(1)
