@@ -6,6 +6,7 @@ import numpy as np
 import taichi as ti
 
 from .constants import Constants
+from .domain import Domain
 from .contact_law import LawParams, vec3
 from .forces import ForceField
 from .integrator import VelocityVerlet
@@ -17,7 +18,7 @@ Friction = ti.types.struct(mu_s=ti.f64, mu_r=ti.f64)
 
 
 class Engine:
-    """A DEM system of ``n`` spheres inside the box ``domain = (lo, hi)`` with ``walls``.
+    """A DEM system of ``n`` spheres in ``domain`` (a Domain, or a (lo, hi) box) with ``walls``.
 
     ``skin`` is the Verlet skin [m]; the list is rebuilt when a particle has moved more than
     skin/2 since the last rebuild, or every ``rebuild_every`` steps when that is given.
@@ -33,7 +34,8 @@ class Engine:
         self.steps = 0
         self.state = ParticleState(n)
         cell = 2.0 * consts.radius + skin
-        self.nlist = NeighborList(n, capacity, domain[0], domain[1], cell, skin, self.state.serial)
+        self.domain = domain if isinstance(domain, Domain) else Domain(tuple(domain[0]), tuple(domain[1]))
+        self.nlist = NeighborList(n, capacity, self.domain, cell, skin, self.state.serial)
         self.n_walls = len(walls)
         self.walls = Wall.field(shape=max(1, self.n_walls))
         self.wall_history = ti.Vector.field(3, ti.f64, (n, max(1, self.n_walls)))
@@ -45,7 +47,7 @@ class Engine:
             self.set_wall(k, w)
         self.forces = ForceField(self.state, self.nlist, self.walls, self.n_walls, self.law,
                                  self.pp_friction, self.wall_history)
-        self.integrator = VelocityVerlet(self.state, self.nlist.x_ref)
+        self.integrator = VelocityVerlet(self.state, self.nlist.x_ref, self.domain)
 
     # -- configuration ------------------------------------------------------------
     def set_constants(self, c: Constants) -> None:
@@ -69,7 +71,7 @@ class Engine:
             radius = np.full(n, consts.radius) if radius is None else radius
             mass = np.full(n, consts.mass) if mass is None else mass
             inertia = np.full(n, consts.inertia) if inertia is None else inertia
-        self.state.set(x=x, v=zeros if v is None else v, w=zeros if w is None else w,
+        self.state.set(x=self.domain.wrap(x), v=zeros if v is None else v, w=zeros if w is None else w,
                        f=zeros, t=zeros, radius=radius, mass=mass, inertia=inertia)
         self.nlist.clear_history()
         self.wall_history.fill(0.0)
@@ -77,7 +79,7 @@ class Engine:
         self.steps = 0
         self.nlist.rebuild(self.state.x, self.state.radius)
         self._last_rebuild = 0
-        self.forces.compute(vec3(*self.gravity), 0.0)
+        self.forces.compute(vec3(*self.gravity), 0.0, self.time)
 
     # -- stepping -----------------------------------------------------------------
     def step(self, nsteps: int = 1) -> None:
@@ -95,8 +97,8 @@ class Engine:
             if due:
                 self.nlist.rebuild(self.state.x, self.state.radius)
                 self._last_rebuild = self.steps
-            self.forces.compute(g, dt)
-            self.time += dt
+            self.time = self.steps * dt
+            self.forces.compute(g, dt, self.time)
         if nsteps > 0:
             self.integrator.kick(dt)
 

@@ -10,6 +10,7 @@ F_ij = −F_ji exactly (Newton's third law to the last bit).
 import taichi as ti
 
 from .contact_law import contact_force, vec3
+from .domain import min_image
 from .walls import wall_contact
 
 
@@ -18,11 +19,12 @@ class ForceField:
     def __init__(self, state, nlist, walls, n_walls, law, pp_friction, wall_history):
         self.state, self.nlist, self.walls, self.law = state, nlist, walls, law
         self.n_walls = n_walls
+        self.period = nlist.period
         self.pp_friction = pp_friction  # struct field: mu_s, mu_r of particle-particle contacts
         self.wall_history = wall_history  # ξ per particle and wall
 
     @ti.kernel
-    def compute(self, gravity: vec3, dt: ti.f64):
+    def compute(self, gravity: vec3, dt: ti.f64, time: ti.f64):
         x, v, w, f, t = ti.static(self.state.x, self.state.v, self.state.w, self.state.f, self.state.t)
         radius, mass, inertia = ti.static(self.state.radius, self.state.mass, self.state.inertia)
         count, partner, history = ti.static(self.nlist.count, self.nlist.partner, self.nlist.history)
@@ -35,7 +37,7 @@ class ForceField:
                 j = partner[i, s]
                 a, b = ti.min(i, j), ti.max(i, j)
                 sign = 1.0 if i == a else -1.0
-                d = x[b] - x[a]
+                d = min_image(x[b] - x[a], self.period)
                 dist = d.norm()
                 delta = radius[a] + radius[b] - dist
                 if delta > 0.0:
@@ -54,7 +56,7 @@ class ForceField:
                 else:
                     history[i, s] = vec3(0.0)  # contact open: history deleted
             for k in ti.static(range(self.n_walls)):
-                delta, en, vw = wall_contact(self.walls[k], x[i], ri)
+                delta, en, vw = wall_contact(self.walls[k], x[i], ri, time)
                 if delta > 0.0:
                     vc = vw - v[i] - w[i].cross(ri * en)
                     fn, ft, mr, xi = contact_force(

@@ -10,11 +10,14 @@ the same kernel returns the largest displacement since the last neighbour rebuil
 
 import taichi as ti
 
+from .domain import min_image, wrap_position
+
 
 @ti.data_oriented
 class VelocityVerlet:
-    def __init__(self, state, x_ref):
+    def __init__(self, state, x_ref, domain):
         self.state = state
+        self.lo, self.period = tuple(domain.lo), domain.period
         self.x_ref = x_ref  # positions at the last neighbour rebuild
         self.disp2 = ti.field(ti.f64, ())
 
@@ -32,8 +35,8 @@ class VelocityVerlet:
             for _ in range(kicks):
                 v[i] += hv
                 w[i] += hw
-            x[i] += dt * v[i]
-            r = (x[i] - x_ref[i]).norm_sqr()
+            x[i] = wrap_position(x[i] + dt * v[i], self.lo, self.period)
+            r = min_image(x[i] - x_ref[i], self.period).norm_sqr()
             if not (r <= 1e300):
                 r = 1e300
             ti.atomic_max(self.disp2[None], r)

@@ -15,6 +15,7 @@ import numpy as np
 import taichi as ti
 
 from .contact_law import vec3
+from .domain import min_image
 
 
 class ContactOverflowError(RuntimeError):
@@ -29,12 +30,24 @@ class DomainError(RuntimeError):
 class NeighborList:
     MAX_CELLS = 50_000_000
 
-    def __init__(self, n: int, capacity: int, lo, hi, cell_size: float, skin: float, serial: bool = False):
+    def __init__(self, n: int, capacity: int, domain, cell_size: float, skin: float, serial: bool = False):
         self.n, self.capacity, self.skin, self.serial = n, capacity, skin, serial
-        self.lo = np.asarray(lo, dtype=np.float64)
-        extent = np.asarray(hi, dtype=np.float64) - self.lo
-        self.dims = tuple(max(1, int(math.ceil(e / cell_size))) for e in extent)
-        self.cell_size = float(max(cell_size, *(extent / np.array(self.dims))))
+        self.domain = domain
+        self.lo = np.asarray(domain.lo, dtype=np.float64)
+        extent = np.asarray(domain.hi, dtype=np.float64) - self.lo
+        dims = []
+        for k in range(3):
+            if domain.periodic[k]:
+                m = int(math.floor(extent[k] / cell_size))
+                if m < 3:
+                    raise ValueError(f"periodic axis {'xyz'[k]} is shorter than three neighbour cells")
+                dims.append(m)
+            else:
+                dims.append(max(1, int(math.ceil(extent[k] / cell_size))))
+        self.dims = tuple(dims)
+        # periodic axes: cells tile the period exactly (each at least cell_size wide)
+        self.h = tuple(extent[k] / dims[k] if domain.periodic[k] else cell_size for k in range(3))
+        self.period = domain.period
         ncell = self.dims[0] * self.dims[1] * self.dims[2]
         if ncell > self.MAX_CELLS:
             raise ValueError(f"neighbour grid of {self.dims} cells is too large: shrink the domain")
@@ -55,12 +68,10 @@ class NeighborList:
         self.rebuilds = 0
 
     # -- binning -----------------------------------------------------------------
-    @ti.func
-    def _cell_coords(self, p: vec3, lo: vec3, h: ti.f64):
-        return ti.cast(ti.floor((p - lo) / h), ti.i32)
-
     @ti.kernel
-    def _bin(self, x: ti.template(), lo: vec3, h: ti.f64):
+    def _bin(self, x: ti.template()):
+        lo = vec3(self.lo[0], self.lo[1], self.lo[2])
+        h = vec3(self.h[0], self.h[1], self.h[2])
         nx, ny, nz = ti.static(self.dims)
         for c in self.cell_count:
             self.cell_count[c] = 0
@@ -70,7 +81,7 @@ class NeighborList:
         for i in range(self.n):
             if not (x[i].norm_sqr() < 1e300):
                 self.nonfinite[None] = i + 1
-            c = self._cell_coords(x[i], lo, h)
+            c = ti.cast(ti.floor((x[i] - lo) / h), ti.i32)
             if not (0 <= c[0] < nx and 0 <= c[1] < ny and 0 <= c[2] < nz):
                 self.outside[None] = i + 1
                 c = ti.max(ti.min(c, ti.Vector([nx - 1, ny - 1, nz - 1])), 0)
@@ -115,14 +126,21 @@ class NeighborList:
             cy = (lin // nx) % ny
             cz = lin // (nx * ny)
             found = 0
+            px, py, pz = ti.static(self.domain.periodic)
             for dz, dy, dx in ti.static(ti.ndrange((-1, 2), (-1, 2), (-1, 2))):
                 ox, oy, oz = cx + dx, cy + dy, cz + dz
+                if ti.static(px):
+                    ox = (ox + nx) % nx
+                if ti.static(py):
+                    oy = (oy + ny) % ny
+                if ti.static(pz):
+                    oz = (oz + nz) % nz
                 if 0 <= ox < nx and 0 <= oy < ny and 0 <= oz < nz:
                     nc = (oz * ny + oy) * nx + ox
                     for k in range(self.cell_start[nc], self.cell_start[nc + 1]):
                         j = self.cell_particles[k]
                         if j != i:
-                            if (x[j] - x[i]).norm() < radius[i] + radius[j] + skin:
+                            if min_image(x[j] - x[i], self.period).norm() < radius[i] + radius[j] + skin:
                                 if found < cap:
                                     self.partner[i, found] = j
                                 found += 1
@@ -152,7 +170,7 @@ class NeighborList:
 
     def rebuild(self, x, radius) -> None:
         """Rebuild the lists from positions ``x``; raise on overflow or a particle outside."""
-        self._bin(x, vec3(*self.lo), self.cell_size)
+        self._bin(x)
         bad = int(self.nonfinite[None])
         if bad:
             raise DomainError(f"particle {bad - 1} has a non-finite position (NaN or inf): the run diverged")
@@ -161,7 +179,7 @@ class NeighborList:
             p = x[out - 1]
             raise DomainError(
                 f"particle {out - 1} at ({p[0]:.6g}, {p[1]:.6g}, {p[2]:.6g}) m left the domain "
-                f"[{self.lo.tolist()}, {(self.lo + self.cell_size * np.array(self.dims)).tolist()}]"
+                f"[{list(self.domain.lo)}, {list(self.domain.hi)}]"
             )
         self._scan()
         self._fill()

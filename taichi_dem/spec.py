@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 Positive = Field(gt=0)
 
@@ -80,8 +80,60 @@ class Numerics(_Strict):
     seed: int = Field(default=0, ge=0, description="seed of every random choice of a run")
 
 
+class Silo(_Strict):
+    """Cylindrical silo with a flat bottom, axis along z through the origin."""
+
+    diameter: float = Field(gt=0, description="inner diameter D [m]")
+    bottom: float = Field(default=-0.03, description="z of the flat bottom [m]")
+    height: float = Field(gt=0, description="height of the simulated domain above the bottom [m]")
+
+
+class Tube(_Strict):
+    """The vibrated tube: a solid annulus coaxial with the silo (PHYSICS.md §5)."""
+
+    inner_diameter: float = Field(gt=0, description="inner diameter d [m]")
+    wall_thickness: float = Field(gt=0, description="wall thickness [m]")
+    bottom: float = Field(default=0.0, description="z of the lower end at t = 0 [m]")
+    length: float = Field(gt=0, description="length of the tube [m]")
+
+
+class Vibration(_Strict):
+    """z_tube(t) = bottom + amplitude sin(2 pi frequency t)."""
+
+    amplitude: float = Field(ge=0, description="amplitude A [m]")
+    frequency: float = Field(gt=0, description="frequency f [Hz]")
+    periods: float = Field(gt=0, description="duration of the run in periods T = 1/f")
+
+
+class Controls(_Strict):
+    """The source's two control experiments (PHYSICS.md §5), as toggles."""
+
+    frictionless_silo: bool = Field(default=False, description="no sliding or rolling friction on the silo's side wall and bottom")
+    periodic_lateral: bool = Field(default=False, description="periodic x, y boundaries (square cell of the silo's area) instead of the side wall")
+
+
+class Filling(_Strict):
+    """Pouring and levelling of the initial bed (tube at rest)."""
+
+    extra_fraction: float = Field(default=0.15, ge=0, le=2, description="extra particles poured, then removed from the top to level the bed")
+    lattice_spacing: float = Field(default=1.08, ge=1.0, le=2.0, description="spacing of the pouring lattice in diameters")
+    settle_velocity: float = Field(default=0.005, gt=0, description="settled when the rms particle speed is below this [m/s]")
+    max_settle_time: float = Field(default=1.0, gt=0, description="give up settling after this simulated time [s]")
+
+
+class Output(_Strict):
+    """What the run records (PHYSICS.md §7 observables)."""
+
+    samples_per_period: int = Field(default=50, ge=50, description="time-series samples per period")
+    profile_bins: int = Field(default=10, ge=2, description="bins in (r/R_tube)^2 of the radial profiles")
+    tracers: int = Field(default=5, ge=3, description="tracer particles in the tube, bottom to top")
+    snapshot_every_periods: float = Field(default=5.0, gt=0, description="full snapshots every this many periods (and at the end)")
+    checkpoint_every_periods: float = Field(default=1.0, gt=0, description="checkpoints every this many periods")
+
+
 class RunSpec(_Strict):
-    """A run: the sections needed by the engine and by ``taichi_dem.collide``."""
+    """A run. ``taichi_dem.collide`` needs particles, material, friction and numerics;
+    ``taichi_dem.run`` also needs silo, tube and vibration."""
 
     name: str = Field(default="unnamed", min_length=1)
     description: str = ""
@@ -90,6 +142,55 @@ class RunSpec(_Strict):
     friction: Friction
     numerics: Numerics = Numerics()
     gravity: float = Field(default=9.81, ge=0, description="gravitational acceleration along -z [m/s^2]")
+    silo: Silo | None = None
+    tube: Tube | None = None
+    vibration: Vibration | None = None
+    controls: Controls = Controls()
+    filling: Filling = Filling()
+    output: Output = Output()
+
+    @model_validator(mode="after")
+    def _geometry_fits(self):
+        d = self.particles.diameter
+        if self.tube is not None and self.silo is not None:
+            outer = 0.5 * self.tube.inner_diameter + self.tube.wall_thickness
+            half = 0.5 * self.silo.diameter
+            if self.controls.periodic_lateral:
+                half = 0.5 * (3.141592653589793 / 4.0) ** 0.5 * self.silo.diameter
+            if half - outer < d:
+                raise ValueError(f"tube.inner_diameter/wall_thickness: the tube (outer radius {outer:g} m) "
+                                 f"leaves less than one particle diameter to the silo wall ({half:g} m)")
+            if self.tube.inner_diameter < 2 * d:
+                raise ValueError("tube.inner_diameter: must be at least two particle diameters")
+            if self.tube.bottom <= self.silo.bottom + d:
+                raise ValueError("tube.bottom: the tube's lower end must be above the silo bottom")
+            level = self.estimated_bed_top()
+            if level < self.tube.bottom + 2 * d:
+                raise ValueError(f"particles.count: the bed (estimated top z = {level:g} m at solid "
+                                 f"fraction 0.6) does not reach the tube's lower end (z = {self.tube.bottom:g} m)")
+            top = self.silo.bottom + self.silo.height
+            if self.vibration is not None and top < level + self.vibration.amplitude + 4 * d:
+                raise ValueError("silo.height: the domain must reach above the bed top plus the amplitude")
+        return self
+
+    def estimated_bed_top(self) -> float:
+        """z of the bed top for the particle count at solid fraction 0.6 (PHYSICS.md §5)."""
+        d = self.particles.diameter
+        vol = self.particles.count * 3.141592653589793 * d**3 / 6.0 / 0.6
+        area = 3.141592653589793 / 4.0 * self.silo.diameter**2
+        outer = 0.5 * self.tube.inner_diameter + self.tube.wall_thickness
+        base = vol / area + self.silo.bottom
+        if base <= self.tube.bottom:
+            return base
+        ring = 3.141592653589793 * (outer**2 - (0.5 * self.tube.inner_diameter) ** 2)
+        below = (self.tube.bottom - self.silo.bottom) * area
+        return self.tube.bottom + (vol - below) / (area - ring)
+
+    def require_system(self) -> None:
+        """Raise ValueError unless the sections of a full run are present."""
+        for name in ("silo", "tube", "vibration"):
+            if getattr(self, name) is None:
+                raise SpecError(f"field '{name}': required for a run")
 
 
 class SpecError(Exception):
@@ -100,6 +201,10 @@ def _format_validation(source: str, err: ValidationError) -> str:
     lines = []
     for e in err.errors():
         field = ".".join(str(p) for p in e["loc"]) or "(top level)"
+        if not e["loc"] and e["msg"].startswith("Value error, "):
+            field, _, rest = e["msg"][len("Value error, "):].partition(": ")
+            lines.append(f"{source}: field '{field}': {rest}")
+            continue
         msg = e["msg"]
         if e["type"] == "extra_forbidden":
             msg = "unknown key"

@@ -1,28 +1,48 @@
 """Wall primitives: analytic surfaces that are contact partners of infinite mass and radius.
 
 A wall is a row of the ``Wall`` struct field; ``wall_contact`` gives, for one particle and
-one wall, the overlap, the unit normal from the particle towards the wall and the wall's
-velocity at the contact point. Kinds so far: PLANE (a half-space boundary through
-``point`` with inward ``normal``).
+one wall, the overlap, the unit normal from the particle towards the wall's closest point
+and the wall's velocity there. Kinds:
+
+- PLANE: the boundary of the half-space through ``point`` with inward ``normal``;
+- CYLINDER: the inside of a cylinder of ``radius`` whose axis is parallel to z through
+  ``point`` (the silo's side wall);
+- ANNULUS: a solid tube, axis parallel to z through ``point``, radii r_in..r_out, from
+  z_lo to z_hi (PHYSICS.md §5): the closest point of the rectangle [r_in, r_out] x
+  [z_lo, z_hi] in the particle's (r, z) half-plane gives the inner face, the outer face,
+  the lower and upper rims and their edges with one formula.
+
+Every wall may move along z as dz(t) = amp sin(omega t) (the tube's vibration); its
+velocity v_z(t) = amp omega cos(omega t) enters the contact law.
 """
 
-
+import math
 from dataclasses import dataclass
 
 import taichi as ti
 
 from .contact_law import vec3
 
-PLANE = 0
+PLANE, CYLINDER, ANNULUS = 0, 1, 2
 
 Wall = ti.types.struct(
     kind=ti.i32,
     point=vec3,
     normal=vec3,
     velocity=vec3,
+    radius=ti.f64,
+    r_in=ti.f64,
+    r_out=ti.f64,
+    z_lo=ti.f64,
+    z_hi=ti.f64,
+    amp=ti.f64,
+    omega=ti.f64,
     mu_s=ti.f64,
     mu_r=ti.f64,
 )
+
+_ZERO = dict(point=(0.0, 0.0, 0.0), normal=(0.0, 0.0, 1.0), velocity=(0.0, 0.0, 0.0), radius=0.0,
+             r_in=0.0, r_out=0.0, z_lo=0.0, z_hi=0.0, amp=0.0, omega=0.0)
 
 
 @dataclass
@@ -37,18 +57,89 @@ class PlaneWall:
 
     def as_struct(self) -> dict:
         nx, ny, nz = self.normal
-        norm = (nx * nx + ny * ny + nz * nz) ** 0.5
-        return dict(kind=PLANE, point=self.point, normal=(nx / norm, ny / norm, nz / norm),
-                    velocity=self.velocity, mu_s=self.mu_s, mu_r=self.mu_r)
+        norm = math.sqrt(nx * nx + ny * ny + nz * nz)
+        return {**_ZERO, "kind": PLANE, "point": self.point, "normal": (nx / norm, ny / norm, nz / norm),
+                "velocity": self.velocity, "mu_s": self.mu_s, "mu_r": self.mu_r}
+
+
+@dataclass
+class CylinderWall:
+    """The inside of a vertical cylinder of ``radius`` with its axis through (cx, cy)."""
+
+    center: tuple
+    radius: float
+    mu_s: float
+    mu_r: float
+
+    def as_struct(self) -> dict:
+        return {**_ZERO, "kind": CYLINDER, "point": (self.center[0], self.center[1], 0.0),
+                "radius": self.radius, "mu_s": self.mu_s, "mu_r": self.mu_r}
+
+
+@dataclass
+class AnnulusWall:
+    """A solid vertical tube (radii r_in..r_out, z from z_lo to z_hi at rest), moving as
+    dz = amp sin(omega t)."""
+
+    center: tuple
+    r_in: float
+    r_out: float
+    z_lo: float
+    z_hi: float
+    mu_s: float
+    mu_r: float
+    amp: float = 0.0
+    omega: float = 0.0
+
+    def as_struct(self) -> dict:
+        return {**_ZERO, "kind": ANNULUS, "point": (self.center[0], self.center[1], 0.0),
+                "r_in": self.r_in, "r_out": self.r_out, "z_lo": self.z_lo, "z_hi": self.z_hi,
+                "amp": self.amp, "omega": self.omega, "mu_s": self.mu_s, "mu_r": self.mu_r}
 
 
 @ti.func
-def wall_contact(wall: ti.template(), x: vec3, radius: ti.f64):
-    """(overlap, en from the particle to the wall, wall velocity) for one wall."""
+def wall_contact(wall: ti.template(), x: vec3, radius: ti.f64, t: ti.f64):
+    """(overlap, en from the particle to the wall, wall velocity) for one wall at time t."""
     delta = -1.0
-    en = vec3(0.0)
+    en = vec3(0.0, 0.0, 1.0)
+    dz = wall.amp * ti.sin(wall.omega * t)
+    vel = wall.velocity + vec3(0.0, 0.0, wall.amp * wall.omega * ti.cos(wall.omega * t))
     if wall.kind == PLANE:
-        dist = (x - wall.point).dot(wall.normal)
+        dist = (x - wall.point).dot(wall.normal) - dz * wall.normal[2]
         delta = radius - dist
         en = -wall.normal
-    return delta, en, wall.velocity
+    else:
+        rel = vec3(x[0] - wall.point[0], x[1] - wall.point[1], 0.0)
+        r = rel.norm()
+        er = vec3(1.0, 0.0, 0.0)
+        if r > 0.0:
+            er = rel / r
+        if wall.kind == CYLINDER:
+            delta = radius - (wall.radius - r)
+            en = er
+        else:  # ANNULUS
+            z = x[2] - dz
+            qr = ti.min(ti.max(r, wall.r_in), wall.r_out)
+            qz = ti.min(ti.max(z, wall.z_lo), wall.z_hi)
+            gap_r, gap_z = qr - r, qz - z
+            dist = ti.sqrt(gap_r * gap_r + gap_z * gap_z)
+            if dist > 0.0:
+                delta = radius - dist
+                en = (gap_r * er + gap_z * vec3(0.0, 0.0, 1.0)) / dist
+            else:
+                # centre inside the solid: push out through the nearest face
+                faces = ti.Vector([r - wall.r_in, wall.r_out - r, z - wall.z_lo, wall.z_hi - z])
+                k = 0
+                for m in ti.static(range(1, 4)):
+                    if faces[m] < faces[k]:
+                        k = m
+                delta = radius + faces[k]
+                if k == 0:
+                    en = er
+                elif k == 1:
+                    en = -er
+                elif k == 2:
+                    en = vec3(0.0, 0.0, 1.0)
+                else:
+                    en = vec3(0.0, 0.0, -1.0)
+    return delta, en, vel
