@@ -79,6 +79,10 @@ class Engine:
         self.steps = 0
         self.nlist.rebuild(self.state.x, self.state.radius)
         self._last_rebuild = 0
+        self.refresh_forces()
+
+    def refresh_forces(self) -> None:
+        """Evaluate the forces of the current state (after changing walls or constants)."""
         self.forces.compute(vec3(*self.gravity), 0.0, self.time)
 
     # -- stepping -----------------------------------------------------------------
@@ -102,9 +106,29 @@ class Engine:
         if nsteps > 0:
             self.integrator.kick(dt)
 
-    # -- read-out -----------------------------------------------------------------
+    # -- read-out and restart ---------------------------------------------------------
     def get_state(self) -> dict[str, np.ndarray]:
+        """Everything needed to continue bit for bit: particle state, forces, contact slots
+        and their history, wall history, rebuild reference positions, step count."""
         out = self.state.get()
         out.update({f"contact_{k}": v for k, v in self.nlist.export().items()})
+        out["x_ref"] = self.nlist.x_ref.to_numpy()
         out["wall_history"] = self.wall_history.to_numpy()
+        out["steps"] = np.int64(self.steps)
+        out["last_rebuild"] = np.int64(self._last_rebuild)
+        out["dt"] = np.float64(self.dt)
         return out
+
+    def restore(self, st: dict) -> None:
+        """Load a ``get_state`` dict exactly (no rebuild, no force evaluation)."""
+        if st["x"].shape[0] != self.n:
+            raise ValueError(f"state holds {st['x'].shape[0]} particles, engine has {self.n}")
+        self.state.set(**{k: st[k] for k in self.state.VECTORS + self.state.SCALARS})
+        self.nlist.count.from_numpy(st["contact_count"])
+        self.nlist.partner.from_numpy(st["contact_partner"])
+        self.nlist.history.from_numpy(st["contact_history"])
+        self.nlist.x_ref.from_numpy(st["x_ref"])
+        self.wall_history.from_numpy(st["wall_history"])
+        self.steps = int(st["steps"])
+        self._last_rebuild = int(st["last_rebuild"])
+        self.time = self.steps * self.dt

@@ -1,0 +1,195 @@
+"""``python -m taichi_dem.run SPEC.json [--out DIR] [--arch cpu|gpu|auto] [--resume] [--force]
+[--set key=value ...]`` — the vibrated-tube run: fill (or reuse the cached packing), vibrate
+the tube for ``vibration.periods`` periods, write NetCDF outputs and checkpoints.
+
+Exit codes: 0 complete, 1 the run failed (status.json says why; outputs are kept),
+2 bad input.
+"""
+
+import argparse
+import math
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .cli import add_spec_arguments, fail, load_or_exit, stdout_to_stderr
+from .spec import SpecError
+
+
+def parse(argv):
+    p = argparse.ArgumentParser(prog="python -m taichi_dem.run", description=__doc__.split("\n\n")[0])
+    add_spec_arguments(p)
+    p.add_argument("--out", type=Path, help="run directory (default runs/<spec name>)")
+    p.add_argument("--arch", choices=("cpu", "gpu", "auto"), help="backend (default: numerics.arch)")
+    p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+    p.add_argument("--force", action="store_true", help="overwrite an existing run directory")
+    p.add_argument("--cache", type=Path, help="filling cache (default $TAICHI_DEM_CACHE or ~/.cache/taichi_dem)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p.parse_args(argv)
+
+
+def prepare_dir(run_dir: Path, resume: bool, force: bool) -> bool:
+    """Check the run directory; returns True when a resume applies."""
+    from .rundir import load_checkpoint, read_status
+
+    status = read_status(run_dir)
+    if status is None and run_dir.exists() and any(run_dir.iterdir()) and not force:
+        fail(f"--out {run_dir}: directory exists and does not hold a run; use --force to overwrite")
+    if status is not None:
+        if force:
+            shutil.rmtree(run_dir)
+        elif status["state"] == "complete":
+            fail(f"--out {run_dir}: holds a complete run; use --force to overwrite it")
+        elif not resume:
+            fail(f"--out {run_dir}: holds an unfinished run ({status['state']}); use --resume or --force")
+        elif load_checkpoint(run_dir) is not None:
+            return True
+        else:
+            shutil.rmtree(run_dir)  # no checkpoint yet: nothing to keep
+    run_dir.mkdir(parents=True, exist_ok=True)
+    return False
+
+
+class Schedule:
+    """Steps per sample, per period, and the sample indices of profiles, snapshots, checkpoints."""
+
+    def __init__(self, spec, dt_max: float):
+        out, vib = spec.output, spec.vibration
+        period = 1.0 / vib.frequency
+        self.per_sample = max(1, math.ceil(period / dt_max / out.samples_per_period))
+        self.samples_per_period = out.samples_per_period
+        self.dt = period / (self.per_sample * out.samples_per_period)  # <= dt of the spec
+        self.total = int(round(vib.periods * out.samples_per_period))
+        self.snapshot_every = max(1, int(round(out.snapshot_every_periods * out.samples_per_period)))
+        self.checkpoint_every = max(1, int(round(out.checkpoint_every_periods * out.samples_per_period)))
+
+
+def main(argv=None) -> int:
+    args = parse(argv)
+    spec = load_or_exit(args)
+    try:
+        spec.require_system()
+    except SpecError as err:
+        fail(f"{args.spec}: {err}")
+    run_dir = args.out or Path("runs") / spec.name
+    resuming = prepare_dir(run_dir, args.resume, args.force)
+    with stdout_to_stderr():
+        return execute(spec, run_dir, resuming, args)
+
+
+def execute(spec, run_dir: Path, resuming: bool, args) -> int:
+    from tqdm import tqdm
+
+    from . import backend
+    from .rundir import load_checkpoint, save_checkpoint, versions, write_json, write_status
+
+    arch = args.arch or spec.numerics.arch
+    device = backend.init(arch, spec.numerics.cpu_threads)
+    from .constants import derive
+    from .filling import FillError, fill
+    from .neighbors import ContactOverflowError, DomainError
+    from .observables import Observer, choose_tracers
+    from .system import Geometry, build_engine, set_vibration
+    from .writers import open_outputs
+
+    write_json(run_dir / "spec.json", spec.model_dump(mode="json"))
+    write_json(run_dir / "versions.json", {**versions(), "device": device})
+    consts0 = derive(spec)
+    sched = Schedule(spec, consts0.dt)
+    consts = derive(spec.model_copy(update={"numerics": spec.numerics.model_copy(
+        update={"dt_fraction": consts0.t_col / sched.dt})}))
+    geo = Geometry.of(spec)
+    vib = spec.vibration
+    omega = 2.0 * math.pi * vib.frequency
+    write_status(run_dir, "running", device=device, phase="filling")
+    log = (lambda msg: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+    try:
+        ckpt = load_checkpoint(run_dir) if resuming else None
+        engine = build_engine(spec, consts=consts)
+        observer = Observer(engine, geo, consts.radius, spec.output.profile_bins)
+        if ckpt is None:
+            start = fill(spec, args.cache, progress=log)
+            start = {**start, "steps": np.int64(0), "last_rebuild": np.int64(0)}
+            engine.restore(start)
+            set_vibration(engine, spec, consts, on=True)
+            engine.refresh_forces()
+            first = observer.sample(geo.tube_z_lo)
+            tracer_ids = choose_tracers(start["x"], geo, spec.output.tracers, first["column_height"], 2 * consts.radius)
+            k0 = 0
+        else:
+            set_vibration(engine, spec, consts, on=True)
+            engine.restore(ckpt)
+            observer.restore_profile(ckpt)
+            tracer_ids = ckpt["tracer_ids"]
+            k0 = int(ckpt["sample"])
+        attrs = {"title": f"taichi_dem run {spec.name}", "Conventions": "CF-1.8",
+                 "column_height_definition": Observer.__doc__ or "",
+                 "surface_definition": __import__("taichi_dem.observables", fromlist=["x"]).__doc__,
+                 "period_s": 1.0 / vib.frequency, "dt_s": consts.dt}
+        files = open_outputs(run_dir, len(tracer_ids), spec.output.profile_bins, engine.n, attrs)
+        if ckpt is None:
+            files["tracers"].write_static(tracer_id=tracer_ids, tracer_z0=start["x"][tracer_ids, 2])
+            bins = spec.output.profile_bins
+            files["profiles"].write_static(r2=(np.arange(bins) + 0.5) / bins)
+            files["snapshots"].write_static(particle=np.arange(engine.n), radius=engine.state.radius.to_numpy())
+        else:  # drop whatever was written after the checkpoint
+            files["timeseries"].truncate(k0 + 1)
+            files["tracers"].truncate(k0 + 1)
+            files["profiles"].truncate(k0 // sched.samples_per_period)
+            files["snapshots"].truncate(int(ckpt["snapshots"]))
+
+        def record(k):
+            t = engine.time
+            tube_lo = geo.tube_z_lo + vib.amplitude * math.sin(omega * t)
+            obs = observer.sample(tube_lo)
+            files["timeseries"].append(time=t, tube_z=tube_lo, tube_vz=vib.amplitude * omega * math.cos(omega * t), **obs)
+            x = engine.state.x.to_numpy()[tracer_ids]  # small gather; fields are host-visible on CPU
+            v = engine.state.v.to_numpy()[tracer_ids]
+            files["tracers"].append(time=t, x=x[:, 0], y=x[:, 1], z=x[:, 2], vx=v[:, 0], vy=v[:, 1], vz=v[:, 2])
+            return obs
+
+        def snapshot():
+            st = engine.state.get()
+            files["snapshots"].append(time=engine.time, x=st["x"][:, 0], y=st["x"][:, 1], z=st["x"][:, 2],
+                                      vx=st["v"][:, 0], vy=st["v"][:, 1], vz=st["v"][:, 2])
+
+        if ckpt is None:
+            record(0)
+            snapshot()
+        write_status(run_dir, "running", device=device, phase="vibrating")
+        bar = tqdm(total=sched.total, initial=k0, unit="sample", disable=args.quiet, file=sys.stderr,
+                   bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} samples [{elapsed}<{remaining}] {postfix}")
+        t_wall, s_wall = time.perf_counter(), engine.steps
+        for k in range(k0 + 1, sched.total + 1):
+            engine.step(sched.per_sample)
+            obs = record(k)
+            if k % sched.samples_per_period == 0:
+                mean_vz, count = observer.take_profile()
+                files["profiles"].append(period_start=engine.time - 1.0 / vib.frequency, mean_vz=mean_vz, samples=count)
+            if k % sched.snapshot_every == 0 or k == sched.total:
+                snapshot()
+            if k % sched.checkpoint_every == 0 and k < sched.total:
+                save_checkpoint(run_dir, {**engine.get_state(), **observer.profile_state(),
+                                          "tracer_ids": tracer_ids, "sample": np.int64(k),
+                                          "snapshots": np.int64(len(files["snapshots"]))})
+            rate = (engine.steps - s_wall) / max(time.perf_counter() - t_wall, 1e-9)
+            bar.set_postfix_str(f"period {k / sched.samples_per_period:.2f}/{vib.periods:g}, "
+                                f"t = {engine.time:.4f} s, {rate:.0f} steps/s, rise {obs['capillary_rise'] * 1e3:.2f} mm")
+            bar.update(1)
+        bar.close()
+    except (DomainError, ContactOverflowError, FillError) as err:
+        write_status(run_dir, "failed", device=device, reason=str(err))
+        print(f"error: run failed: {err}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        write_status(run_dir, "failed", device=device, reason="interrupted; continue with --resume")
+        return 1
+    write_status(run_dir, "complete", device=device, steps=engine.steps, simulated_time=engine.time)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
