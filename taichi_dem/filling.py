@@ -1,8 +1,9 @@
 """Initial bed: pour into silo and tube (tube at rest), settle, level, cache (PHYSICS.md §5).
 
-1. Place ``count * (1 + filling.extra_fraction)`` spheres on a loose cubic lattice
-   (``filling.lattice_spacing`` diameters, 1% seeded jitter) filling the free space of
-   silo and tube from the bottom up, and let them fall and settle under gravity.
+1. Place ``count * (1 + filling.extra_fraction)`` spheres on a loose staggered lattice
+   (``filling.lattice_spacing`` diameters, seeded jitter; see ``lattice``) filling the
+   free space of silo and tube from the bottom up, and let them fall and settle under
+   gravity.
 2. Level: keep the ``count`` lowest particles. The cut is one plane, so the free
    surfaces inside and outside the tube are at the same height, as in the paper.
 3. Settle again. "Settled" means the rms particle speed is below
@@ -43,33 +44,36 @@ def default_cache_dir() -> Path:
 
 
 def lattice(spec, geo: Geometry, n: int) -> np.ndarray:
+    """Pouring positions: square layers of spacing s = filling.lattice_spacing d, every
+    other layer shifted by (s/2, s/2) so that each sphere falls into a hollow of the layer
+    below (a simple cubic stack would stand as a frictional column), jittered by up to
+    (s - d)/2 per axis (no initial overlaps)."""
     d = spec.particles.diameter
     r = 0.5 * d
     s = spec.filling.lattice_spacing * d
     gap = 0.5 * (s - d) + 1e-3 * d
     reach = geo.half_width if geo.periodic else geo.silo_radius
-    ticks = np.arange(-reach + r + gap, reach - r - gap + 1e-12, s)
-    gx, gy = np.meshgrid(ticks, ticks, indexing="ij")
-    gx, gy = gx.ravel(), gy.ravel()
-    rr = np.hypot(gx, gy)
-    in_silo = np.ones_like(rr, bool) if geo.periodic else rr <= geo.silo_radius - r - gap
-    clear_tube = (rr < geo.tube_r_in - r - gap) | (rr > geo.tube_r_out + r + gap)
-    layers, count, z = [], 0, geo.bottom + r + gap
+    layers, count, z, k = [], 0, geo.bottom + r + gap, 0
     while count < n:
-        below_tube = z < geo.tube_z_lo - r - gap
-        ok = in_silo & (clear_tube | below_tube)
-        pts = np.stack([gx[ok], gy[ok], np.full(ok.sum(), z)], axis=1)
-        if len(pts) == 0:
+        shift = 0.5 * s * (k % 2)
+        ticks = np.arange(-reach + r + gap + shift, reach - r - gap + 1e-12, s)
+        gx, gy = (a.ravel() for a in np.meshgrid(ticks, ticks, indexing="ij"))
+        rr = np.hypot(gx, gy)
+        in_silo = np.ones_like(rr, bool) if geo.periodic else rr <= geo.silo_radius - r - gap
+        clear_tube = (rr < geo.tube_r_in - r - gap) | (rr > geo.tube_r_out + r + gap)
+        ok = in_silo & (clear_tube | (z < geo.tube_z_lo - r - gap))
+        if not ok.any():
             raise FillError("no room for particles in the silo")
-        layers.append(pts)
-        count += len(pts)
+        layers.append(np.stack([gx[ok], gy[ok], np.full(ok.sum(), z)], axis=1))
+        count += int(ok.sum())
         z += s
+        k += 1
     x = np.concatenate(layers)[:n]
     if x[:, 2].max() > geo.top - d:
         raise FillError(f"silo.height: pouring {n} particles needs z up to {x[:, 2].max():.4g} m, "
                         f"above the domain top {geo.top:.4g} m")
     rng = np.random.default_rng(spec.numerics.seed)
-    return x + rng.uniform(-0.01, 0.01, x.shape) * d
+    return x + rng.uniform(-1.0, 1.0, x.shape) * (0.5 * (s - d) * 0.95)
 
 
 def settle(engine, spec, label: str, progress=None) -> None:

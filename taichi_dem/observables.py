@@ -3,7 +3,7 @@
 Per sample: z-histograms of the particles inside the tube (r < r_in, above the tube's
 lower end) and outside it (r > r_out), kinetic energy, contact count, mean vertical
 velocity in the tube, and sums for the radial profile of v_z against (r/r_in)^2 in equal-
-area bins. Only these small arrays move to the host. The reduction runs on one thread in a
+area bins spanning the disc that centres can reach, r <= r_in - R. Only these small arrays move to the host. The reduction runs on one thread in a
 fixed order, so the recorded values are bitwise reproducible (it is called tens of times
 per period, against tens of thousands of steps).
 
@@ -33,6 +33,8 @@ class Observer:
         self.dz = 0.25 * radius
         self.nz = int(math.ceil((geo.top - self.z0) / self.dz)) + 1
         self.nbins = profile_bins
+        self.r2_max = ((geo.tube_r_in - radius) / geo.tube_r_in) ** 2  # reachable (r/r_in)^2
+        self.r2_centres = (np.arange(profile_bins) + 0.5) / profile_bins * self.r2_max
         self.hist_in = ti.field(ti.i32, self.nz)
         self.hist_out = ti.field(ti.i32, self.nz)
         self.sums = ti.field(ti.f64, 4)  # kinetic energy, contacts, sum v_z in tube, n in tube
@@ -72,7 +74,7 @@ class Observer:
                 ti.atomic_add(self.hist_in[kz], 1)
                 ti.atomic_add(self.sums[2], vi[2])
                 ti.atomic_add(self.sums[3], 1.0)
-                b = ti.min(ti.cast(ti.floor((r / r_in) ** 2 * self.nbins), ti.i32), self.nbins - 1)
+                b = ti.min(ti.cast(ti.floor((r / r_in) ** 2 / self.r2_max * self.nbins), ti.i32), self.nbins - 1)
                 ti.atomic_add(self.prof_sum[b], vi[2])
                 ti.atomic_add(self.prof_count[b], 1)
             elif r > r_out:

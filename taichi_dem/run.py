@@ -92,6 +92,7 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
     from .filling import FillError, fill
     from .neighbors import ContactOverflowError, DomainError
     from .observables import Observer, choose_tracers
+    from .observables import __doc__ as observables_doc
     from .system import Geometry, build_engine, set_vibration
     from .writers import open_outputs
 
@@ -126,14 +127,14 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
             tracer_ids = ckpt["tracer_ids"]
             k0 = int(ckpt["sample"])
         attrs = {"title": f"taichi_dem run {spec.name}", "Conventions": "CF-1.8",
-                 "column_height_definition": Observer.__doc__ or "",
-                 "surface_definition": __import__("taichi_dem.observables", fromlist=["x"]).__doc__,
-                 "period_s": 1.0 / vib.frequency, "dt_s": consts.dt}
+                 "observables": observables_doc, "period_s": 1.0 / vib.frequency, "dt_s": consts.dt,
+                 "tube_inner_radius_m": geo.tube_r_in, "tube_outer_radius_m": geo.tube_r_out,
+                 "vibration_amplitude_m": vib.amplitude, "vibration_frequency_Hz": vib.frequency}
         files = open_outputs(run_dir, len(tracer_ids), spec.output.profile_bins, engine.n, attrs)
         if ckpt is None:
-            files["tracers"].write_static(tracer_id=tracer_ids, tracer_z0=start["x"][tracer_ids, 2])
-            bins = spec.output.profile_bins
-            files["profiles"].write_static(r2=(np.arange(bins) + 0.5) / bins)
+            files["tracers"].write_static(tracer=np.arange(len(tracer_ids)), tracer_id=tracer_ids,
+                                          tracer_z0=start["x"][tracer_ids, 2])
+            files["profiles"].write_static(r2=observer.r2_centres)
             files["snapshots"].write_static(particle=np.arange(engine.n), radius=engine.state.radius.to_numpy())
         else:  # drop whatever was written after the checkpoint
             files["timeseries"].truncate(k0 + 1)
@@ -153,7 +154,7 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
 
         def snapshot():
             st = engine.state.get()
-            files["snapshots"].append(time=engine.time, x=st["x"][:, 0], y=st["x"][:, 1], z=st["x"][:, 2],
+            files["snapshots"].append(snapshot=len(files["snapshots"]), time=engine.time, x=st["x"][:, 0], y=st["x"][:, 1], z=st["x"][:, 2],
                                       vx=st["v"][:, 0], vy=st["v"][:, 1], vz=st["v"][:, 2])
 
         if ckpt is None:
@@ -168,7 +169,8 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
             obs = record(k)
             if k % sched.samples_per_period == 0:
                 mean_vz, count = observer.take_profile()
-                files["profiles"].append(period_start=engine.time - 1.0 / vib.frequency, mean_vz=mean_vz, samples=count)
+                files["profiles"].append(period=k // sched.samples_per_period - 1,
+                                         period_start=engine.time - 1.0 / vib.frequency, mean_vz=mean_vz, samples=count)
             if k % sched.snapshot_every == 0 or k == sched.total:
                 snapshot()
             if k % sched.checkpoint_every == 0 and k < sched.total:

@@ -116,7 +116,7 @@ class Filling(_Strict):
     """Pouring and levelling of the initial bed (tube at rest)."""
 
     extra_fraction: float = Field(default=0.15, ge=0, le=2, description="extra particles poured, then removed from the top to level the bed")
-    lattice_spacing: float = Field(default=1.08, ge=1.0, le=2.0, description="spacing of the pouring lattice in diameters")
+    lattice_spacing: float = Field(default=1.1, ge=1.0, le=2.0, description="spacing of the pouring lattice in diameters")
     settle_velocity: float = Field(default=0.005, gt=0, description="settled when the rms particle speed is below this [m/s]")
     max_settle_time: float = Field(default=1.0, gt=0, description="give up settling after this simulated time [s]")
 
@@ -168,6 +168,9 @@ class RunSpec(_Strict):
             if level < self.tube.bottom + 2 * d:
                 raise ValueError(f"particles.count: the bed (estimated top z = {level:g} m at solid "
                                  f"fraction 0.6) does not reach the tube's lower end (z = {self.tube.bottom:g} m)")
+            if self.vibration is not None and self.tube.bottom - self.vibration.amplitude < self.silo.bottom + d:
+                raise ValueError("vibration.amplitude: at its lowest the tube would come within one "
+                                 "particle diameter of the silo bottom")
             top = self.silo.bottom + self.silo.height
             if self.vibration is not None and top < level + self.vibration.amplitude + 4 * d:
                 raise ValueError("silo.height: the domain must reach above the bed top plus the amplitude")

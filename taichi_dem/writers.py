@@ -26,10 +26,21 @@ VARIABLES = {
     "vx": ("m s-1", "x velocity"), "vy": ("m s-1", "y velocity"), "vz": ("m s-1", "z velocity"),
     "period_start": ("s", "start of the period over which the profile is averaged"),
     "r2": ("1", "bin centre of (r / R_tube)^2, equal-area bins"),
+    "tracer": ("1", "tracer number, bottom to top"),
+    "period": ("1", "period number (0 = first period of the vibration)"),
+    "snapshot": ("1", "snapshot number"),
     "mean_vz": ("m s-1", "mean vertical velocity of the tube's particles in the bin over the period"),
     "samples": ("1", "particle samples in the bin over the period"),
     "radius": ("m", "particle radius"),
     "particle": ("1", "particle index"),
+}
+
+
+DEFINITIONS = {
+    "column_height": "surface: the z below which all but half a close-packed monolayer of the "
+                     "region's particles lie, plus one radius; region: r < tube inner radius, "
+                     "z above the tube's lower end",
+    "bed_height": "surface as for column_height; region: r > tube outer radius",
 }
 
 
@@ -50,6 +61,8 @@ class RecordFile:
                 for name, (dims, dtype) in layout.items():
                     var = ds.createVariable(name, dtype, dims)
                     var.units, var.long_name = VARIABLES[name]
+                    if name in DEFINITIONS:
+                        var.definition = DEFINITIONS[name]
                 ds.setncatts(attrs)
 
     def __len__(self) -> int:
@@ -94,15 +107,17 @@ def open_outputs(run_dir: Path, n_tracers: int, n_bins: int, n_particles: int, a
     series = {k: (("time",), f8) for k in ("time", "tube_z", "tube_vz", "column_height", "bed_height",
                                           "capillary_rise", "tube_mean_vz", "kinetic_energy")}
     series.update(tube_particles=(("time",), i8), contacts=(("time",), i8))
-    tracers = {"time": (("time",), f8), "tracer_id": (("tracer",), i8), "tracer_z0": (("tracer",), f8)}
+    tracers = {"time": (("time",), f8), "tracer": (("tracer",), i8), "tracer_id": (("tracer",), i8),
+               "tracer_z0": (("tracer",), f8)}
     tracers.update({k: (("time", "tracer"), f8) for k in ("x", "y", "z", "vx", "vy", "vz")})
-    profiles = {"period_start": (("period",), f8), "r2": (("bin",), f8),
-                "mean_vz": (("period", "bin"), f8), "samples": (("period", "bin"), i8)}
-    snaps = {"time": (("snapshot",), f8), "particle": (("particle",), i8), "radius": (("particle",), f8)}
+    profiles = {"period": (("period",), i8), "period_start": (("period",), f8), "r2": (("r2",), f8),
+                "mean_vz": (("period", "r2"), f8), "samples": (("period", "r2"), i8)}
+    snaps = {"snapshot": (("snapshot",), i8), "time": (("snapshot",), f8), "particle": (("particle",), i8),
+             "radius": (("particle",), f8)}
     snaps.update({k: (("snapshot", "particle"), f8) for k in ("x", "y", "z", "vx", "vy", "vz")})
     return {
         "timeseries": RecordFile(run_dir / "timeseries.nc", "time", {}, series, attrs),
         "tracers": RecordFile(run_dir / "tracers.nc", "time", {"tracer": n_tracers}, tracers, attrs),
-        "profiles": RecordFile(run_dir / "profiles.nc", "period", {"bin": n_bins}, profiles, attrs),
+        "profiles": RecordFile(run_dir / "profiles.nc", "period", {"r2": n_bins}, profiles, attrs),
         "snapshots": RecordFile(run_dir / "snapshots.nc", "snapshot", {"particle": n_particles}, snaps, attrs),
     }
