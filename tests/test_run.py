@@ -1,0 +1,214 @@
+"""The run pipeline end to end on a tiny system (tests/data/tiny.json): registry, filling,
+outputs, kill -9 + --resume, bad input and faults."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import netCDF4
+import numpy as np
+import pytest
+import xarray as xr
+
+from taichi_dem.constants import derive
+from taichi_dem.schema import schema_text
+from taichi_dem.spec import load_spec
+from taichi_dem.system import Geometry, walls
+
+from conftest import REGISTRY, ROOT
+
+TINY = ROOT / "tests" / "data" / "tiny.json"
+PERIODS = "vibration.periods=0.4"  # 20 samples, a checkpoint every 3
+FILES = ("timeseries", "tracers", "profiles", "snapshots")
+
+
+@pytest.fixture(scope="session")
+def cache_dir(tmp_path_factory):
+    path = tmp_path_factory.mktemp("fill-cache")
+    os.environ["TAICHI_DEM_CACHE"] = str(path)
+    return path
+
+
+def run_cli(*args, spec=TINY, wait=True):
+    cmd = [sys.executable, "-m", "taichi_dem.run", str(spec), "--quiet", *args]
+    if not wait:
+        return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=900)
+
+
+@pytest.fixture(scope="session")
+def tiny_run(tmp_path_factory, cache_dir):
+    out = tmp_path_factory.mktemp("runs") / "tiny"
+    res = run_cli("--out", str(out), "--set", PERIODS)
+    assert res.returncode == 0, res.stderr
+    return out
+
+
+def registry_entries():
+    return sorted(p for p in REGISTRY.rglob("*.json") if p.name != "schema.json")
+
+
+def test_every_registry_entry_validates():
+    names = set()
+    for path in registry_entries() + [TINY]:
+        spec = load_spec(path)
+        spec.require_system()
+        names.add(spec.name)
+    assert {"paper_baseline", "frictionless_silo", "periodic_boundary", "quick_baseline",
+            "quick_frictionless_silo", "quick_periodic_boundary"} <= names
+
+
+def test_schema_file_is_current():
+    assert (REGISTRY / "schema.json").read_text() == schema_text(), "run: python -m taichi_dem.schema"
+
+
+def test_controls_are_toggles_of_the_same_system():
+    base = load_spec(REGISTRY / "paper_baseline.json")
+    c = derive(base)
+    for name, check in (("frictionless_silo", "friction"), ("periodic_boundary", "periodic")):
+        spec = load_spec(REGISTRY / f"{name}.json")
+        assert spec.model_dump(exclude={"name", "description", "controls"}) == \
+            base.model_dump(exclude={"name", "description", "controls"})
+        ws = walls(spec, c, Geometry.of(spec), vibrating=True)
+        if check == "friction":
+            bottom, side, tube = ws
+            assert (bottom.mu_s, bottom.mu_r, side.mu_s, side.mu_r) == (0, 0, 0, 0)
+            assert (tube.mu_s, tube.mu_r) == (c.mu_s_pw, c.mu_r_pw)
+        else:
+            assert len(ws) == 2  # bottom and tube; no side wall
+            assert Geometry.of(spec).domain(6e-4).periodic == (True, True, False)
+
+
+def test_filling_levels_both_surfaces(tiny_run):
+    ts = xr.open_dataset(tiny_run / "timeseries.nc")
+    d = load_spec(TINY).particles.diameter
+    first = ts.isel(time=0)
+    assert abs(float(first.capillary_rise)) < d  # levelled: same height inside and out
+    assert float(first.column_height) > load_spec(TINY).tube.bottom + 2 * d  # the tube is filled
+    snaps = xr.open_dataset(tiny_run / "snapshots.nc")
+    assert snaps.sizes["particle"] == load_spec(TINY).particles.count
+
+
+def test_run_writes_documented_outputs(tiny_run):
+    spec = json.loads((tiny_run / "spec.json").read_text())
+    assert spec["output"]["samples_per_period"] == 50 and spec["vibration"]["periods"] == 0.4
+    assert {"taichi_dem", "taichi", "numpy", "python", "git_commit", "device"} <= set(
+        json.loads((tiny_run / "versions.json").read_text()))
+    assert json.loads((tiny_run / "status.json").read_text())["state"] == "complete"
+    sizes = {"timeseries": {"time": 21}, "tracers": {"time": 21, "tracer": 3},
+             "profiles": {"period": 0, "r2": 5}, "snapshots": {"snapshot": 5, "particle": 1000}}  # t/T = 0, .1, .2, .3, .4
+    for name in FILES:
+        ds = xr.open_dataset(tiny_run / f"{name}.nc")
+        for dim, size in sizes[name].items():
+            assert ds.sizes[dim] == size, (name, dim)
+            assert dim in ds.coords
+        for var in ds.variables.values():
+            assert var.attrs.get("units") and var.attrs.get("long_name"), (name, var.name)
+    ts = xr.open_dataset(tiny_run / "timeseries.nc")
+    for var in ("tube_z", "tube_vz", "column_height", "bed_height", "capillary_rise", "tube_mean_vz",
+                "kinetic_energy", "contacts"):
+        assert np.isfinite(ts[var]).all(), var
+    vib = load_spec(TINY).vibration
+    np.testing.assert_allclose(ts.tube_z, vib.amplitude * np.sin(2 * np.pi * vib.frequency * ts.time), atol=1e-15)
+    tr = xr.open_dataset(tiny_run / "tracers.nc")
+    assert np.all(np.diff(tr.tracer_z0.values) > 0)  # bottom to top
+    np.testing.assert_array_equal(tr.z.isel(time=0), tr.tracer_z0)
+
+
+def test_profiles_are_written_once_per_period(tmp_path, cache_dir):
+    out = tmp_path / "one"
+    assert run_cli("--out", str(out), "--set", "vibration.periods=1", "--set", "output.samples_per_period=50").returncode == 0
+    pr = xr.open_dataset(out / "profiles.nc")
+    assert pr.sizes["period"] == 1 and pr.samples.sum() > 0
+    assert np.isfinite(pr.mean_vz).all()
+
+
+def read_all(run_dir):
+    out = {}
+    for name in FILES:
+        with netCDF4.Dataset(run_dir / f"{name}.nc") as ds:
+            for var in ds.variables:
+                out[f"{name}/{var}"] = np.asarray(ds[var][:])
+    return out
+
+
+def test_kill9_then_resume_equals_uninterrupted(tiny_run, tmp_path):
+    out = tmp_path / "killed"
+    proc = run_cli("--out", str(out), "--set", PERIODS, wait=False)
+    deadline = time.time() + 600
+    while not (out / "checkpoint.npz").exists():
+        assert proc.poll() is None, proc.stderr.read()
+        assert time.time() < deadline
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert json.loads((out / "status.json").read_text())["state"] == "running", "finished before the kill"
+    res = run_cli("--out", str(out), "--set", PERIODS)
+    assert res.returncode == 2 and "--resume" in res.stderr  # not without --resume
+    res = run_cli("--out", str(out), "--set", PERIODS, "--resume")
+    assert res.returncode == 0, res.stderr
+    a, b = read_all(tiny_run), read_all(out)
+    assert a.keys() == b.keys()
+    for key in a:
+        assert np.array_equal(a[key], b[key]), key  # no duplicated, no missing samples; bitwise
+
+
+def test_complete_run_is_not_overwritten_without_force(tiny_run):
+    before = {p.name: p.stat().st_mtime_ns for p in tiny_run.iterdir()}
+    res = run_cli("--out", str(tiny_run), "--set", PERIODS)
+    assert res.returncode == 2 and "--force" in res.stderr and "Traceback" not in res.stderr
+    assert {p.name: p.stat().st_mtime_ns for p in tiny_run.iterdir()} == before
+
+
+def bad_spec(tmp_path, edit):
+    data = json.loads(TINY.read_text())
+    edit(data)
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+@pytest.mark.parametrize("edit, needle", [
+    (lambda d: d["tube"].update(colour=1), "tube.colour"),
+    (lambda d: d["tube"].update(inner_diameter=0.012), "tube.inner_diameter"),
+    (lambda d: d["particles"].update(count=50), "particles.count"),
+    (lambda d: d["vibration"].update(amplitude=0.02), "vibration.amplitude"),
+    (lambda d: d.pop("tube"), "tube"),
+    (lambda d: d["output"].update(samples_per_period=10), "output.samples_per_period"),
+])
+def test_bad_input_one_message_exit_2(tmp_path, edit, needle):
+    res = run_cli("--out", str(tmp_path / "r"), spec=bad_spec(tmp_path, edit))
+    assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr, res.stderr
+    assert res.stderr.count("\n") == 1
+    assert not (tmp_path / "r").exists()
+
+
+def test_malformed_json_exit_2(tmp_path):
+    path = tmp_path / "broken.json"
+    path.write_text("{")
+    res = run_cli(spec=path)
+    assert res.returncode == 2 and "malformed JSON" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_contact_overflow_fails_the_run_with_reason(tmp_path, cache_dir):
+    out = tmp_path / "overflow"
+    res = run_cli("--out", str(out), "--set", "numerics.contact_capacity=4")
+    assert res.returncode == 1 and "contact_capacity" in res.stderr and "Traceback" not in res.stderr
+    status = json.loads((out / "status.json").read_text())
+    assert status["state"] == "failed" and "contact_capacity" in status["reason"]
+
+
+def test_periodic_control_runs_and_keeps_particles_in_the_cell(tmp_path, cache_dir):
+    out = tmp_path / "periodic"
+    res = run_cli("--out", str(out), "--set", "controls.periodic_lateral=true", "--set", "vibration.periods=0.1")
+    assert res.returncode == 0, res.stderr
+    sn = xr.open_dataset(out / "snapshots.nc")
+    half = Geometry.of(load_spec(TINY, ["controls.periodic_lateral=true"])).half_width
+    assert sn.sizes["particle"] == 1000
+    assert float(np.abs(sn.x).max()) <= half and float(np.abs(sn.y).max()) <= half
+    # particles outside the silo's circle exist: the side wall is gone
+    assert float(np.hypot(sn.x, sn.y).max()) > 0.5 * load_spec(TINY).silo.diameter
