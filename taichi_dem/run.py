@@ -7,6 +7,7 @@ Exit codes: 0 complete, 1 the run failed (status.json says why; outputs are kept
 """
 
 import argparse
+import json
 import math
 import shutil
 import sys
@@ -76,6 +77,12 @@ def main(argv=None) -> int:
         fail(f"{args.spec}: {err}")
     run_dir = args.out or Path("runs") / spec.name
     resuming = prepare_dir(run_dir, args.resume, args.force)
+    if resuming:
+        stored = json.loads((run_dir / "spec.json").read_text())
+        if stored != spec.model_dump(mode="json"):
+            changed = sorted(k for k in stored if stored[k] != spec.model_dump(mode="json").get(k))
+            fail(f"--resume: the spec differs from the one the run in {run_dir} started with "
+                 f"(sections: {', '.join(changed)})")
     with stdout_to_stderr():
         return execute(spec, run_dir, resuming, args)
 

@@ -149,6 +149,8 @@ def test_kill9_then_resume_equals_uninterrupted(tiny_run, tmp_path):
     assert json.loads((out / "status.json").read_text())["state"] == "running", "finished before the kill"
     res = run_cli("--out", str(out), "--set", PERIODS)
     assert res.returncode == 2 and "--resume" in res.stderr  # not without --resume
+    res = run_cli("--out", str(out), "--set", "vibration.periods=0.5", "--resume")
+    assert res.returncode == 2 and "spec differs" in res.stderr  # a resume keeps its spec
     res = run_cli("--out", str(out), "--set", PERIODS, "--resume")
     assert res.returncode == 0, res.stderr
     a, b = read_all(tiny_run), read_all(out)

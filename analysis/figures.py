@@ -1,0 +1,144 @@
+"""Figures of the paper's families (Figs. 1–4) and of baseline versus controls; one
+function each, returning the matplotlib Figure."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import EllipseCollection  # noqa: E402
+
+from .heights import period_average  # noqa: E402
+from .tracers import tracer_kinematics  # noqa: E402
+
+plt.rcParams.update({"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "legend.fontsize": 9,
+                     "figure.dpi": 110, "savefig.dpi": 110})
+STAGE_COLOURS = {"inertial": "#dddddd", "periodic rising": "#cfe3f7", "period-doubling rising": "#f9d9b8",
+                 "periodic terminal": "#d5edd0", "period-doubling terminal": "#f3c6d1"}
+
+
+def shade_stages(ax, stages, period):
+    seen = set()
+    for st in stages:
+        ax.axvspan(st.start / period, st.end / period, color=STAGE_COLOURS.get(st.name, "#eeeeee"), zorder=0,
+                   label=None if st.name in seen else st.name)
+        seen.add(st.name)
+
+
+def fig_snapshot(run, index=-1, slab=None):
+    """Fig. 1: vertical cross-section (|y| < slab, default one diameter) of a snapshot,
+    coloured by v_z, with the tube drawn at its position."""
+    snap = run.snapshots.isel(snapshot=index)
+    d = run.diameter
+    slab = slab or d
+    x, y, z, vz = (snap[k].values for k in ("x", "y", "z", "vz"))
+    sel = np.abs(y) < slab
+    t = float(snap.time)
+    fig, ax = plt.subplots(figsize=(5.5, 6.5))
+    lim = max(0.05, float(np.nanpercentile(np.abs(vz[sel]), 95))) if sel.any() else 0.05
+    # discs drawn to scale: the slice of each sphere by the plane y = 0 is not needed here,
+    # the full diameter shows the packing
+    sc = EllipseCollection(np.full(sel.sum(), d * 1e3), np.full(sel.sum(), d * 1e3), np.zeros(sel.sum()),
+                           units="xy", offsets=np.column_stack([x[sel] * 1e3, z[sel] * 1e3]),
+                           offset_transform=ax.transData, cmap="coolwarm", edgecolors="0.4", linewidths=0.2)
+    sc.set_array(vz[sel])
+    sc.set_clim(-lim, lim)
+    ax.add_collection(sc)
+    fig.colorbar(sc, ax=ax, label="$v_z$ [m/s]", shrink=0.8)
+    tube, vib = run.spec["tube"], run.spec["vibration"]
+    z_lo = tube["bottom"] + vib["amplitude"] * np.sin(2 * np.pi * vib["frequency"] * t)
+    r_in, r_out = 0.5 * tube["inner_diameter"], 0.5 * tube["inner_diameter"] + tube["wall_thickness"]
+    for sgn in (-1, 1):
+        ax.fill_betweenx([z_lo * 1e3, (z_lo + tube["length"]) * 1e3], sgn * r_in * 1e3, sgn * r_out * 1e3,
+                         color="0.3", label="tube" if sgn > 0 else None)
+    silo = run.spec["silo"]
+    top = float(np.nanmax(z)) * 1e3 + 5
+    half = 0.5 * silo["diameter"] * (np.sqrt(np.pi / 4) if run.spec["controls"]["periodic_lateral"] else 1.0)
+    style = dict(color="0.2", lw=2) if not run.spec["controls"]["periodic_lateral"] else dict(color="0.5", lw=1, ls=":")
+    for sgn in (-1, 1):
+        ax.plot([sgn * half * 1e3] * 2, [silo["bottom"] * 1e3, top], **style)
+    ax.plot([-half * 1e3, half * 1e3], [silo["bottom"] * 1e3] * 2, color="0.2", lw=2)
+    ax.set_xlim(-half * 1e3 - 1, half * 1e3 + 1)
+    ax.set_ylim(silo["bottom"] * 1e3 - 1, top)
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("z [mm]")
+    ax.set_aspect("equal")
+    ax.set_title(f"{run.name}: slice |y| < {slab * 1e3:.2g} mm at t/T = {t / run.period:.2f}")
+    ax.legend(loc="upper right")
+    fig.tight_layout()
+    return fig
+
+
+def fig_column_height(run, stages=()):
+    """Fig. 2: column height H_c and outside bed height versus t/T, stages shaded."""
+    s, T = run.series, run.period
+    fig, ax = plt.subplots(figsize=(10, 4))
+    shade_stages(ax, stages, T)
+    ax.plot(s.time / T, s.column_height * 1e3, lw=1.0, color="C0", label="$H_c$ (inside the tube)")
+    ax.plot(s.time / T, s.bed_height * 1e3, lw=1.0, color="C1", label="bed outside the tube")
+    if s.time[-1] >= T:
+        avg = period_average(s.column_height, T)
+        ax.plot((avg.period_start + 0.5 * T) / T, avg * 1e3, "ko", ms=4, label="$H_c$, period mean")
+    ax.set_xlabel("t / T")
+    ax.set_ylabel("height z [mm]")
+    ax.set_title(f"{run.name}: column height")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    fig.tight_layout()
+    return fig
+
+
+def fig_tracers(run, t_range=None):
+    """Fig. 3: tracer displacement and velocity versus t/T, with the tube's motion."""
+    T = run.period
+    kin = tracer_kinematics(run.tracers)
+    if t_range is not None:
+        kin = kin.sel(time=slice(t_range[0] * T, t_range[1] * T))
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    tt = kin.time / T
+    for k in kin.tracer.values:
+        z0 = float(run.tracers.tracer_z0.sel(tracer=k)) * 1e3
+        a1.plot(tt, kin.displacement.sel(tracer=k) * 1e3, lw=1, label=f"tracer {k} (z0 = {z0:.1f} mm)")
+        a2.plot(tt, kin.velocity.sel(tracer=k), lw=1)
+    tube = run.series.sel(time=kin.time)
+    a1.plot(tt, tube.tube_z * 1e3, "k--", lw=0.8, label="tube (lower end)")
+    a2.plot(tt, tube.tube_vz, "k--", lw=0.8, label="tube")
+    a1.set_ylabel("$z - z_0$ [mm]")
+    a2.set_ylabel("$v_z$ [m/s]")
+    a2.set_xlabel("t / T")
+    a1.set_title(f"{run.name}: tracer particles")
+    a1.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    fig.tight_layout()
+    return fig
+
+
+def fig_profiles(profiles_by_stage, run=None):
+    """Fig. 4: mean vertical velocity in the tube versus (r/R_tube)², one line per stage."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for name in profiles_by_stage.stage.values:
+        prof = profiles_by_stage.sel(stage=name)
+        ax.plot(prof.r2, prof * 1e3, "o-", label=str(name), color=None)
+    ax.axhline(0, color="0.5", lw=0.8)
+    ax.set_xlabel("$(r / R_{tube})^2$")
+    ax.set_ylabel(r"$\langle v_z \rangle$ [mm/s]")
+    ax.set_title(f"{run.name if run else ''}: radial velocity profile".strip(": "))
+    ax.legend(loc="best", title="stage")
+    fig.tight_layout()
+    return fig
+
+
+def fig_comparison(series_by_run, period):
+    """Capillary rise (period means) of several runs, e.g. baseline versus controls."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for name in series_by_run.run.values:
+        rise = series_by_run.capillary_rise.sel(run=name).dropna("time")
+        ax.plot(rise.time / period, rise * 1e3, lw=0.6, alpha=0.4)
+        if rise.time[-1] >= period:
+            avg = period_average(rise, period)
+            ax.plot((avg.period_start + 0.5 * period) / period, avg * 1e3, "o-", label=str(name))
+    ax.axhline(0, color="0.5", lw=0.8)
+    ax.set_xlabel("t / T")
+    ax.set_ylabel("capillary rise $H_c - H_{bed}$ [mm]")
+    ax.set_title("capillary rise: baseline and controls (lines: samples, dots: period means)")
+    ax.legend(loc="best")
+    fig.tight_layout()
+    return fig

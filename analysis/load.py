@@ -1,0 +1,63 @@
+"""Open run directories as xarray datasets."""
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import xarray as xr
+
+
+@dataclass
+class Run:
+    """One run directory: its four datasets, resolved spec and status."""
+
+    path: Path
+    spec: dict
+    status: dict
+    series: xr.Dataset
+    tracers: xr.Dataset
+    profiles: xr.Dataset
+    snapshots: xr.Dataset
+
+    @property
+    def name(self) -> str:
+        return self.spec.get("name", self.path.name)
+
+    @property
+    def period(self) -> float:
+        """T = 1/f [s]."""
+        return 1.0 / self.spec["vibration"]["frequency"]
+
+    @property
+    def diameter(self) -> float:
+        return self.spec["particles"]["diameter"]
+
+
+def load_run(path) -> Run:
+    """Load a run directory; small files are read into memory, snapshots lazily."""
+    path = Path(path)
+    if not (path / "timeseries.nc").exists():
+        raise FileNotFoundError(f"{path}: not a run directory (no timeseries.nc)")
+    status_file = path / "status.json"
+    return Run(
+        path=path,
+        spec=json.loads((path / "spec.json").read_text()),
+        status=json.loads(status_file.read_text()) if status_file.exists() else {},
+        series=xr.load_dataset(path / "timeseries.nc"),
+        tracers=xr.load_dataset(path / "tracers.nc"),
+        profiles=xr.load_dataset(path / "profiles.nc"),
+        snapshots=xr.open_dataset(path / "snapshots.nc"),
+    )
+
+
+def load_runs(paths, labels=None) -> xr.Dataset:
+    """Time series of several runs in one dataset along a ``run`` dimension (labelled by
+    the runs' names unless ``labels`` is given); times are aligned by an outer join."""
+    runs = [load_run(p) for p in paths]
+    labels = list(labels) if labels is not None else [r.name for r in runs]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"run labels must be unique, got {labels}")
+    ds = xr.concat([r.series for r in runs], dim="run", join="outer")
+    ds = ds.assign_coords(run=("run", labels))
+    ds["run"].attrs.update(long_name="run", units="1")
+    return ds

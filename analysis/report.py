@@ -1,0 +1,107 @@
+"""``python -m analysis.report RUN_DIR [RUN_DIR ...] [--out DIR]`` — every figure as PNG
+and a ``summary.json`` per run (steady height, stage intervals, tracer accelerations and
+phase lags, profile extremes), plus a comparison figure when several runs are given.
+Default output: ``RUN_DIR/report`` (one run) or ``report/`` (several)."""
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .figures import fig_column_height, fig_comparison, fig_profiles, fig_snapshot, fig_tracers
+from .heights import steady_state
+from .load import load_run, load_runs
+from .profiles import stage_profiles
+from .stages import detect_stages
+from .tracers import acceleration_phases, phase_lag, tracer_kinematics
+
+
+def _num(x):
+    x = float(x)
+    return None if math.isnan(x) else x
+
+
+def summarize(run, tol=None) -> tuple[dict, list]:
+    """Summary dict and stages of one run."""
+    T, d = run.period, run.diameter
+    s = run.series
+    whole = int(np.floor(float(s.time[-1]) / T + 1e-9))
+    steady = None
+    if whole >= 3:
+        steady = steady_state(s.capillary_rise, T, tol if tol is not None else d, tail_periods=min(3, whole))
+    window = 4 if whole >= 6 else max(2, 2 * (whole // 2))
+    stages = detect_stages(s.column_height, T, window=window,
+                           steady_time=steady["time"] if steady and steady["reached"] else None)
+    kin = tracer_kinematics(run.tracers)
+    acc = acceleration_phases(kin.acceleration)
+    summary = {
+        "run": run.name, "status": run.status.get("state"), "periods": float(s.time[-1]) / T,
+        "period_s": T, "diameter_m": d,
+        "capillary_rise_final_m": _num(s.capillary_rise[-1]),
+        "capillary_rise_max_m": _num(s.capillary_rise.max()),
+        "capillary_rise_last_period_mean_m": _num(s.capillary_rise.where(s.time >= s.time[-1] - T).mean()),
+        "steady_state": None if steady is None else {"rise_m": steady["value"], "time_s": steady["time"],
+                                                      "reached": steady["reached"]},
+        "stages": [st.as_dict() for st in stages],
+        "tracers": [{"tracer": int(k), "z0_m": float(run.tracers.tracer_z0.sel(tracer=k)),
+                     "mean_down_acceleration_g": _num(acc.down.sel(tracer=k)),
+                     "mean_up_acceleration_g": _num(acc.up.sel(tracer=k)),
+                     "amplitude_m": _num(0.5 * (kin.displacement.sel(tracer=k).max() - kin.displacement.sel(tracer=k).min())),
+                     "phase_lag_periods": _num(phase_lag(run.tracers.z.sel(tracer=k), s.tube_z, T)) if whole >= 1 else None}
+                    for k in run.tracers.tracer.values],
+    }
+    if run.profiles.sizes["period"]:
+        profs = stage_profiles(run.profiles, stages if whole > 2 else [type(stages[0])("all", 0.0, float(s.time[-1]))])
+        summary["profiles"] = {str(n): {"min_m_s": _num(profs.sel(stage=n).min()), "max_m_s": _num(profs.sel(stage=n).max()),
+                                        "centre_m_s": _num(profs.sel(stage=n).isel(r2=0)),
+                                        "wall_m_s": _num(profs.sel(stage=n).isel(r2=-1))}
+                               for n in profs.stage.values}
+    else:
+        profs = None
+    return summary, stages, profs
+
+
+def report_run(run_dir: Path, out: Path) -> dict:
+    run = load_run(run_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    summary, stages, profs = summarize(run)
+    written = []
+    for name, fig in (("fig1_snapshot", fig_snapshot(run)), ("fig2_column_height", fig_column_height(run, stages)),
+                      ("fig3_tracers", fig_tracers(run))) + ((("fig4_profiles", fig_profiles(profs, run)),) if profs is not None else ()):
+        path = out / f"{name}.png"
+        fig.savefig(path)
+        written.append(path.name)
+        fig.clf()
+    summary["figures"] = written
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m analysis.report", description=__doc__.split("\n\n")[0])
+    p.add_argument("runs", nargs="+", type=Path)
+    p.add_argument("--out", type=Path)
+    args = p.parse_args(argv)
+    for r in args.runs:
+        if not (r / "timeseries.nc").exists():
+            print(f"error: {r}: not a run directory (no timeseries.nc)", file=sys.stderr)
+            return 2
+    single = len(args.runs) == 1
+    base = args.out or (args.runs[0] / "report" if single else Path("report"))
+    summaries = []
+    for r in args.runs:
+        summaries.append(report_run(r, base if single else base / load_run(r).name))
+        print(f"{r}: wrote {base if single else base / load_run(r).name}")
+    if not single:
+        runs = [load_run(r) for r in args.runs]
+        fig = fig_comparison(load_runs(args.runs), runs[0].period)
+        fig.savefig(base / "comparison_rise.png")
+        (base / "summary.json").write_text(json.dumps({"runs": summaries}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

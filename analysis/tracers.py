@@ -1,0 +1,46 @@
+"""Tracer kinematics: displacement, velocity, acceleration, phase lag, acceleration phases."""
+
+import numpy as np
+import xarray as xr
+
+G = 9.81
+
+
+def tracer_kinematics(tracers: xr.Dataset) -> xr.Dataset:
+    """Vertical displacement z - z0 [m], velocity v_z [m/s] and acceleration dv_z/dt
+    [m/s²] (central differences of the recorded velocity) of every tracer."""
+    acc = tracers["vz"].differentiate("time")
+    out = xr.Dataset({"displacement": tracers["z"] - tracers["tracer_z0"], "velocity": tracers["vz"],
+                      "acceleration": acc})
+    out["displacement"].attrs.update(units="m", long_name="vertical displacement of the tracer")
+    out["velocity"].attrs.update(units="m s-1", long_name="vertical velocity of the tracer")
+    out["acceleration"].attrs.update(units="m s-2", long_name="vertical acceleration of the tracer")
+    return out
+
+
+def phase_lag(signal: xr.DataArray, reference: xr.DataArray, period: float) -> xr.DataArray:
+    """Phase of ``signal``'s component at f = 1/T behind ``reference``'s, in periods
+    (0 ≤ lag < 1); over whole periods of the common time axis."""
+    t = reference["time"].values
+    n = int(np.floor((t[-1] - t[0]) / period + 1e-9))
+    sel = t < t[0] + n * period - 1e-9 * period
+    basis = np.exp(-2j * np.pi * t[sel] / period)
+    ref = np.angle(np.sum(reference.values[sel] * basis))
+    sig = signal.isel(time=np.nonzero(sel)[0])
+    ang = xr.apply_ufunc(lambda a: np.angle(np.sum(a * basis, axis=-1)), sig, input_core_dims=[["time"]])
+    lag = ((ref - ang) / (2 * np.pi)) % 1.0
+    lag.attrs.update(units="1", long_name="phase lag behind the tube, in periods")
+    return lag
+
+
+def acceleration_phases(acceleration: xr.DataArray, g: float = G) -> xr.Dataset:
+    """Mean downward and upward acceleration over the phases of a cycle, in units of g:
+    ``down`` is the mean of a over samples with a < 0 (decelerated rise and accelerated
+    fall), ``up`` over samples with a > 0 (decelerated fall and accelerated rise)."""
+    a = acceleration
+    down = -a.where(a < 0).mean("time") / g
+    up = a.where(a > 0).mean("time") / g
+    out = xr.Dataset({"down": down, "up": up})
+    out["down"].attrs.update(units="1", long_name="mean downward acceleration / g")
+    out["up"].attrs.update(units="1", long_name="mean upward acceleration / g")
+    return out
