@@ -50,11 +50,17 @@ def load_run(path) -> Run:
     )
 
 
+def run_labels(runs) -> list[str]:
+    """The runs' spec names, or their directory names where spec names repeat."""
+    names = [r.name for r in runs]
+    return names if len(set(names)) == len(names) else [r.path.name for r in runs]
+
+
 def load_runs(paths, labels=None) -> xr.Dataset:
     """Time series of several runs in one dataset along a ``run`` dimension (labelled by
     the runs' names unless ``labels`` is given); times are aligned by an outer join."""
     runs = [load_run(p) for p in paths]
-    labels = list(labels) if labels is not None else [r.name for r in runs]
+    labels = list(labels) if labels is not None else run_labels(runs)
     if len(set(labels)) != len(labels):
         raise ValueError(f"run labels must be unique, got {labels}")
     ds = xr.concat([r.series for r in runs], dim="run", join="outer")

@@ -13,7 +13,7 @@ import numpy as np
 
 from .figures import fig_column_height, fig_comparison, fig_profiles, fig_snapshot, fig_tracers
 from .heights import steady_state
-from .load import load_run, load_runs
+from .load import load_run, load_runs, run_labels
 from .profiles import stage_profiles
 from .stages import detect_stages
 from .tracers import acceleration_phases, phase_lag, tracer_kinematics
@@ -91,13 +91,15 @@ def main(argv=None) -> int:
             return 2
     single = len(args.runs) == 1
     base = args.out or (args.runs[0] / "report" if single else Path("report"))
+    runs = [load_run(r) for r in args.runs]
+    labels = run_labels(runs)
     summaries = []
-    for r in args.runs:
-        summaries.append(report_run(r, base if single else base / load_run(r).name))
-        print(f"{r}: wrote {base if single else base / load_run(r).name}")
+    for r, label in zip(args.runs, labels):
+        target = base if single else base / label
+        summaries.append(report_run(r, target))
+        print(f"{r}: wrote {target}")
     if not single:
-        runs = [load_run(r) for r in args.runs]
-        fig = fig_comparison(load_runs(args.runs), runs[0].period)
+        fig = fig_comparison(load_runs(args.runs, labels), runs[0].period)
         fig.savefig(base / "comparison_rise.png")
         (base / "summary.json").write_text(json.dumps({"runs": summaries}, indent=2))
     return 0

@@ -1,4 +1,6 @@
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -22,3 +24,41 @@ def paper_spec():
 
 def spec_with(*overrides):
     return load_spec(PAPER, list(overrides))
+
+
+TINY = ROOT / "tests" / "data" / "tiny.json"
+PERIODS = "vibration.periods=0.4"  # 20 samples, a checkpoint every 3
+
+
+def run_cli(*args, spec=TINY, wait=True):
+    """``python -m taichi_dem.run SPEC --quiet ARGS`` in a subprocess."""
+    cmd = [sys.executable, "-m", "taichi_dem.run", str(spec), "--quiet", *args]
+    if not wait:
+        return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=900)
+
+
+@pytest.fixture(scope="session")
+def cache_dir(tmp_path_factory):
+    """One filling cache for the whole session (subprocesses inherit it)."""
+    path = tmp_path_factory.mktemp("fill-cache")
+    os.environ["TAICHI_DEM_CACHE"] = str(path)
+    return path
+
+
+@pytest.fixture(scope="session")
+def tiny_run(tmp_path_factory, cache_dir):
+    """The tiny system for 0.4 periods."""
+    out = tmp_path_factory.mktemp("runs") / "tiny"
+    res = run_cli("--out", str(out), "--set", PERIODS)
+    assert res.returncode == 0, res.stderr
+    return out
+
+
+@pytest.fixture(scope="session")
+def analysis_run(tmp_path_factory, cache_dir):
+    """The tiny system for 1.2 periods: one whole profile period, for analysis and notebooks."""
+    out = tmp_path_factory.mktemp("runs") / "tiny_long"
+    res = run_cli("--out", str(out), "--set", "vibration.periods=1.2")
+    assert res.returncode == 0, res.stderr
+    return out

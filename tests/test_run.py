@@ -2,7 +2,6 @@
 outputs, kill -9 + --resume, bad input and faults."""
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -19,33 +18,9 @@ from taichi_dem.schema import schema_text
 from taichi_dem.spec import load_spec
 from taichi_dem.system import Geometry, walls
 
-from conftest import REGISTRY, ROOT
+from conftest import PERIODS, REGISTRY, ROOT, TINY, run_cli
 
-TINY = ROOT / "tests" / "data" / "tiny.json"
-PERIODS = "vibration.periods=0.4"  # 20 samples, a checkpoint every 3
 FILES = ("timeseries", "tracers", "profiles", "snapshots")
-
-
-@pytest.fixture(scope="session")
-def cache_dir(tmp_path_factory):
-    path = tmp_path_factory.mktemp("fill-cache")
-    os.environ["TAICHI_DEM_CACHE"] = str(path)
-    return path
-
-
-def run_cli(*args, spec=TINY, wait=True):
-    cmd = [sys.executable, "-m", "taichi_dem.run", str(spec), "--quiet", *args]
-    if not wait:
-        return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=900)
-
-
-@pytest.fixture(scope="session")
-def tiny_run(tmp_path_factory, cache_dir):
-    out = tmp_path_factory.mktemp("runs") / "tiny"
-    res = run_cli("--out", str(out), "--set", PERIODS)
-    assert res.returncode == 0, res.stderr
-    return out
 
 
 def registry_entries():
@@ -119,10 +94,8 @@ def test_run_writes_documented_outputs(tiny_run):
     np.testing.assert_array_equal(tr.z.isel(time=0), tr.tracer_z0)
 
 
-def test_profiles_are_written_once_per_period(tmp_path, cache_dir):
-    out = tmp_path / "one"
-    assert run_cli("--out", str(out), "--set", "vibration.periods=1", "--set", "output.samples_per_period=50").returncode == 0
-    pr = xr.open_dataset(out / "profiles.nc")
+def test_profiles_are_written_once_per_period(analysis_run):
+    pr = xr.open_dataset(analysis_run / "profiles.nc")
     assert pr.sizes["period"] == 1 and pr.samples.sum() > 0
     assert np.isfinite(pr.mean_vz).all()
 
