@@ -19,14 +19,21 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def bed_positions(n, spec):
+    """FCC bed of n spheres in a 47 d square box (about the paper's silo cross-section)."""
+    from taichi_dem.packing import fcc_block
+
+    d = spec.particles.diameter
+    side = 47 * d
+    return fcc_block(n, d, (0.0, 0.0), (side, side), 0.0, spacing=1.0, jitter=0.01, seed=spec.numerics.seed), side
+
+
 def build_bed(n, spec, consts):
     from taichi_dem.engine import Engine
-    from taichi_dem.packing import fcc_block
     from taichi_dem.walls import PlaneWall
 
     d = spec.particles.diameter
-    side = 47 * d  # about the paper's silo cross-section (28.2 mm)
-    x = fcc_block(n, d, (0.0, 0.0), (side, side), 0.0, spacing=1.0, jitter=0.01, seed=spec.numerics.seed)
+    x, side = bed_positions(n, spec)
     top = x[:, 2].max() + 2 * d
     mu_s, mu_r = consts.mu_s_pw, consts.mu_r_pw
     walls = [PlaneWall((0, 0, 0), (0, 0, 1), mu_s, mu_r),
