@@ -13,7 +13,8 @@ from .heights import period_average, steady_state
 from .stages import Stage, detect_stages, spectral_power
 from .tracers import acceleration_phases, phase_lag, tracer_kinematics
 from .profiles import stage_profiles, radial_profile
+from .sweep import final_rise, load_sweep
 
 __all__ = ["Run", "load_run", "load_runs", "period_average", "steady_state", "Stage",
            "detect_stages", "spectral_power", "acceleration_phases", "phase_lag",
-           "tracer_kinematics", "stage_profiles", "radial_profile"]
+           "tracer_kinematics", "stage_profiles", "radial_profile", "load_sweep", "final_rise"]

@@ -1,7 +1,8 @@
 """``python -m analysis.report RUN_DIR [RUN_DIR ...] [--out DIR]`` — every figure as PNG
 and a ``summary.json`` per run (steady height, stage intervals, tracer accelerations and
 phase lags, profile extremes), plus a comparison figure when several runs are given.
-Default output: ``RUN_DIR/report`` (one run) or ``report/`` (several)."""
+Default output: ``RUN_DIR/report`` (one run) or ``report/`` (several). A sweep directory
+(with ``sweep.json``) gives the final rise against each sweep axis instead."""
 
 import argparse
 import json
@@ -80,11 +81,48 @@ def report_run(run_dir: Path, out: Path) -> dict:
     return summary
 
 
+def report_sweep(sweep_dir: Path, out: Path) -> int:
+    """Final rise against each axis of a sweep: one PNG per axis and sweep_summary.json."""
+    import matplotlib.pyplot as plt
+
+    from .sweep import final_rise, load_sweep
+
+    ds = load_sweep(sweep_dir)
+    first = json.loads((sweep_dir / "sweep.json").read_text())["runs"][0]["run_id"]
+    period = load_run(sweep_dir / first).period
+    rise = final_rise(ds, period).compute()
+    axes = json.loads(ds.attrs["axes"])
+    out.mkdir(parents=True, exist_ok=True)
+    for axis in axes:
+        fig, ax = plt.subplots(figsize=(6, 4))
+        others = [a for a in axes if a != axis]
+        series = rise.stack(other=others) if others else rise.expand_dims(other=[""])
+        for k in range(series.sizes["other"]):
+            line = series.isel(other=k)
+            label = ", ".join(f"{a}={line[a].item()}" for a in others) if others else None
+            ax.plot(line[axis], line * 1e3, "o-", label=label)
+        ax.set_xlabel(axis)
+        ax.set_ylabel("capillary rise, last period [mm]")
+        ax.set_title(f"sweep {ds.attrs['sweep']}")
+        if others:
+            ax.legend(loc="best")
+        fig.tight_layout()
+        fig.savefig(out / f"sweep_{axis}.png")
+        plt.close(fig)
+    summary = {"sweep": ds.attrs["sweep"], "axes": axes,
+               "final_rise_m": rise.to_dataframe(name="rise").reset_index().to_dict(orient="records")}
+    (out / "sweep_summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    print(f"{sweep_dir}: wrote {out}")
+    return 0
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m analysis.report", description=__doc__.split("\n\n")[0])
     p.add_argument("runs", nargs="+", type=Path)
     p.add_argument("--out", type=Path)
     args = p.parse_args(argv)
+    if len(args.runs) == 1 and (args.runs[0] / "sweep.json").exists():
+        return report_sweep(args.runs[0], args.out or args.runs[0] / "report")
     for r in args.runs:
         if not (r / "timeseries.nc").exists():
             print(f"error: {r}: not a run directory (no timeseries.nc)", file=sys.stderr)

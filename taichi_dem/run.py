@@ -28,6 +28,7 @@ def parse(argv):
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
     p.add_argument("--force", action="store_true", help="overwrite an existing run directory")
     p.add_argument("--cache", type=Path, help="filling cache (default $TAICHI_DEM_CACHE or ~/.cache/taichi_dem)")
+    p.add_argument("--threads", type=int, help="CPU threads (default: numerics.cpu_threads, else all cores)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p.parse_args(argv)
 
@@ -94,7 +95,7 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
     from .rundir import load_checkpoint, save_checkpoint, versions, write_json, write_status
 
     arch = args.arch or spec.numerics.arch
-    device = backend.init(arch, spec.numerics.cpu_threads)
+    device = backend.init(arch, args.threads or spec.numerics.cpu_threads)
     from .constants import derive
     from .filling import FillError, fill
     from .neighbors import ContactOverflowError, DomainError
@@ -184,6 +185,8 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
                 save_checkpoint(run_dir, {**engine.get_state(), **observer.profile_state(),
                                           "tracer_ids": tracer_ids, "sample": np.int64(k),
                                           "snapshots": np.int64(len(files["snapshots"]))})
+            if k % sched.samples_per_period == 0:
+                write_status(run_dir, "running", device=device, phase="vibrating", progress=k / sched.total)
             rate = (engine.steps - s_wall) / max(time.perf_counter() - t_wall, 1e-9)
             bar.set_postfix_str(f"period {k / sched.samples_per_period:.2f}/{vib.periods:g}, "
                                 f"t = {engine.time:.4f} s, {rate:.0f} steps/s, rise {obs['capillary_rise'] * 1e3:.2f} mm")

@@ -1,0 +1,133 @@
+"""``python -m taichi_dem.sweep SWEEP.json [--scheduler ADDRESS] [--workers N] [--out DIR]
+[--threads T]`` — run the expanded runs of a sweep on dask.distributed.
+
+Without ``--scheduler`` a LocalCluster starts with ``--workers`` worker processes (default:
+one per core, each run on ``--threads`` threads, default 1); with it, the runs go to that
+scheduler — any Dask cluster, e.g. one made by dask-jobqueue on SLURM or PBS (see README).
+Each run is ``python -m taichi_dem.run`` in a subprocess on a worker, writing to
+``OUT/<run id>``: a complete run is skipped, an interrupted one (checkpoint present) is
+resumed, a failed one is reported with its reason without stopping the others.
+``OUT/sweep.json`` lists every run with its axis values and state.
+"""
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from .cli import fail
+from .spec import SpecError
+from .sweep_spec import load_sweep_spec
+
+
+def execute_run(spec_json: str, run_dir: str, threads: int, cache: str | None) -> dict:
+    """Run (or skip, or resume) one run in a subprocess; runs on a Dask worker."""
+    import json as _json
+    import subprocess as _sp
+    import sys as _sys
+    from pathlib import Path as _Path
+
+    out = _Path(run_dir)
+    status_file = out / "status.json"
+    status = _json.loads(status_file.read_text()) if status_file.exists() else None
+    if status and status.get("state") == "complete":
+        return {"run_dir": run_dir, "action": "skipped", "state": "complete"}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    spec_file = out.parent / f"{out.name}.spec.json"
+    spec_file.write_text(spec_json)
+    resume = status is not None and (out / "checkpoint.npz").exists()
+    cmd = [_sys.executable, "-m", "taichi_dem.run", str(spec_file), "--out", str(out), "--quiet",
+           "--threads", str(threads)]
+    cmd += ["--resume"] if resume else (["--force"] if status is not None else [])
+    if cache:
+        cmd += ["--cache", cache]
+    res = _sp.run(cmd, capture_output=True, text=True)
+    status = _json.loads(status_file.read_text()) if status_file.exists() else {}
+    reason = status.get("reason") or (res.stderr.strip().splitlines() or ["no output"])[-1]
+    return {"run_dir": run_dir, "action": "resumed" if resume else "ran",
+            "state": status.get("state", "failed"), "returncode": res.returncode,
+            **({} if res.returncode == 0 else {"reason": reason})}
+
+
+def parse(argv):
+    p = argparse.ArgumentParser(prog="python -m taichi_dem.sweep", description=__doc__.split("\n\n")[0])
+    p.add_argument("sweep", help="sweep spec (see registry/sweeps/)")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a LocalCluster)")
+    p.add_argument("--workers", type=int, help="LocalCluster workers (default: one per core)")
+    p.add_argument("--threads", type=int, default=1, help="CPU threads per run (default 1)")
+    p.add_argument("--out", type=Path, help="sweep directory (default runs/sweeps/<name>)")
+    p.add_argument("--cache", help="filling cache shared by the runs")
+    p.add_argument("--quiet", action="store_true")
+    return p.parse_args(argv)
+
+
+def write_index(out: Path, sweep, runs, results: dict) -> None:
+    index = {"name": sweep.name, "description": sweep.description, "axes": list(sweep.axes),
+             "runs": [{"run_id": r.run_id, "point": r.point, **results.get(r.run_id, {"state": "pending"})}
+                      for r in runs]}
+    tmp = out / "sweep.json.tmp"
+    tmp.write_text(json.dumps(index, indent=2))
+    tmp.replace(out / "sweep.json")
+
+
+def run_progress(out: Path, run_id: str) -> str:
+    try:
+        st = json.loads((out / run_id / "status.json").read_text())
+    except (OSError, json.JSONDecodeError):
+        return "queued"
+    if "progress" in st:
+        return f"{st['state']} {100 * st['progress']:.0f}%"
+    return f"{st['state']} ({st.get('phase', '')})"
+
+
+def main(argv=None) -> int:
+    args = parse(argv)
+    try:
+        sweep, runs = load_sweep_spec(args.sweep)
+    except SpecError as err:
+        fail(str(err))
+    out = args.out or Path("runs") / "sweeps" / sweep.name
+    out.mkdir(parents=True, exist_ok=True)
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    if args.scheduler:
+        client = Client(args.scheduler)
+    else:
+        import os
+        n = args.workers or os.cpu_count() or 1
+        client = Client(LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None))
+    log = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
+    log(f"sweep {sweep.name}: {len(runs)} runs on {client.scheduler_info().get('address', args.scheduler)} "
+        f"({len(client.scheduler_info()['workers'])} workers)")
+    results: dict = {}
+    write_index(out, sweep, runs, results)
+    futures = {client.submit(execute_run, json.dumps(r.spec.model_dump(mode="json")), str((out / r.run_id).resolve()),
+                             args.threads, args.cache, key=f"run-{r.run_id}", pure=False): r for r in runs}
+    pending = set(futures)
+    t0 = time.time()
+    last = 0.0
+    for fut in as_completed(list(futures)):
+        r = futures[fut]
+        pending.discard(fut)
+        try:
+            res = fut.result()
+        except Exception as err:  # the worker itself failed: report, go on
+            res = {"state": "failed", "action": "ran", "reason": f"{type(err).__name__}: {err}"}
+        results[r.run_id] = {k: v for k, v in res.items() if k != "run_dir"}
+        write_index(out, sweep, runs, results)
+        point = ", ".join(f"{k}={v}" for k, v in r.point.items())
+        msg = f"[{len(results)}/{len(runs)}] {r.run_id} ({point}): {res['action']}, {res['state']}"
+        log(msg + (f": {res['reason']}" if res.get("reason") else ""))
+        if pending and not args.quiet and time.time() - last > 5:
+            log("  running: " + "; ".join(f"{futures[f].run_id} {run_progress(out, futures[f].run_id)}" for f in pending))
+            last = time.time()
+    client.close()
+    failed = [k for k, v in results.items() if v["state"] != "complete"]
+    log(f"sweep {sweep.name}: {len(runs) - len(failed)} complete, {len(failed)} failed, {time.time() - t0:.0f} s")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
