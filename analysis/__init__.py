@@ -8,12 +8,16 @@ Typical use::
     stages = an.detect_stages(run.series.column_height, run.period)
 """
 
-from .load import Run, load_run, load_runs
-from .heights import period_average, steady_state
-from .stages import Stage, detect_stages, spectral_power
-from .tracers import acceleration_phases, phase_lag, tracer_kinematics
-from .profiles import stage_profiles, radial_profile
-from .sweep import final_rise, load_sweep
+import os
+
+os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")  # read runs that are still writing
+
+from .heights import period_average, steady_state  # noqa: E402
+from .load import Run, load_run, load_runs  # noqa: E402
+from .profiles import radial_profile, stage_profiles  # noqa: E402
+from .stages import Stage, detect_stages, spectral_power  # noqa: E402
+from .sweep import final_rise, load_sweep  # noqa: E402
+from .tracers import acceleration_phases, phase_lag, tracer_kinematics  # noqa: E402
 
 __all__ = ["Run", "load_run", "load_runs", "period_average", "steady_state", "Stage",
            "detect_stages", "spectral_power", "acceleration_phases", "phase_lag",

@@ -42,7 +42,8 @@ def contact_force(en: vec3, delta: ti.f64, vc: vec3, w_rel: vec3, r_eff: ti.f64,
     Returns (F^n on i, F^t on i, M^r on i, updated ξ). The torque of F^t about i's centre is
     the caller's (lever arm R_i en, PHYSICS.md §2).
     """
-    rho = law.hertz * ti.sqrt(r_eff)
+    sqrt_r = ti.sqrt(r_eff)
+    rho = law.hertz * sqrt_r
     sqrt_delta = ti.sqrt(delta)
     delta_dot = -vc.dot(en)
     # Eq. (3) viscoelastic Hertz, never attractive
@@ -51,7 +52,7 @@ def contact_force(en: vec3, delta: ti.f64, vc: vec3, w_rel: vec3, r_eff: ti.f64,
     # Eq. (4) Cundall–Strack with history and Coulomb cap
     vt = vc - vc.dot(en) * en
     xi_new = tangent_history(xi, en) + vt * dt
-    root = ti.sqrt(r_eff * delta)
+    root = sqrt_r * sqrt_delta  # sqrt(R_eff delta)
     kt = law.kt * root
     ft = kt * xi_new + (law.a_t * root) * vt
     ft_mag = ft.norm()

@@ -106,6 +106,26 @@ class Engine:
         if nsteps > 0:
             self.integrator.kick(dt)
 
+    def field_bytes(self) -> dict[str, int]:
+        """Bytes held in Taichi fields, by owner (particle state, neighbour list, walls)."""
+        def size(f):
+            n = 1
+            for k in f.shape:
+                n *= k
+            per = {ti.f64: 8, ti.f32: 4, ti.i32: 4, ti.i64: 8}
+            if hasattr(f, "n"):  # vector field
+                return n * f.n * (f.m if hasattr(f, "m") and f.m else 1) * per[f.dtype]
+            return n * per[f.dtype]
+        st = self.state
+        nl = self.nlist
+        return {
+            "state": sum(size(getattr(st, k)) for k in st.VECTORS + st.SCALARS),
+            "neighbours": sum(size(f) for f in (nl.count, nl.partner, nl.history, nl.old_count, nl.old_partner,
+                                                nl.old_history, nl.x_ref, nl.cell_of, nl.cell_particles)),
+            "cells": size(nl.cell_count) + size(nl.cell_start),
+            "wall_history": size(self.wall_history),
+        }
+
     # -- read-out and restart ---------------------------------------------------------
     def get_state(self) -> dict[str, np.ndarray]:
         """Everything needed to continue bit for bit: particle state, forces, contact slots

@@ -38,11 +38,12 @@ class ForceField:
                 a, b = ti.min(i, j), ti.max(i, j)
                 sign = 1.0 if i == a else -1.0
                 d = min_image(x[b] - x[a], self.period)
-                dist = d.norm()
-                delta = radius[a] + radius[b] - dist
-                if delta > 0.0:
+                ra, rb = radius[a], radius[b]
+                d2 = d.norm_sqr()
+                if d2 < (ra + rb) * (ra + rb):  # in contact: only then the square root
+                    dist = ti.sqrt(d2)
+                    delta = ra + rb - dist
                     en = d / dist  # from a to b
-                    ra, rb = radius[a], radius[b]
                     r_eff = ra * rb / (ra + rb)
                     i_eff = inertia[a] * inertia[b] / (inertia[a] + inertia[b])
                     vc = v[b] - v[a] + w[b].cross(-rb * en) - w[a].cross(ra * en)

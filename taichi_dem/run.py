@@ -199,6 +199,14 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
     except KeyboardInterrupt:
         write_status(run_dir, "failed", device=device, reason="interrupted; continue with --resume")
         return 1
+    except Exception as err:  # anything else: keep the outputs, say why, keep the traceback
+        import traceback
+
+        (run_dir / "traceback.txt").write_text(traceback.format_exc())
+        reason = f"{type(err).__name__}: {err} (traceback in {run_dir / 'traceback.txt'}; continue with --resume)"
+        write_status(run_dir, "failed", device=device, reason=reason)
+        print(f"error: run failed: {reason}", file=sys.stderr)
+        return 1
     write_status(run_dir, "complete", device=device, steps=engine.steps, simulated_time=engine.time)
     return 0
 

@@ -3,10 +3,15 @@ variable with ``units`` and ``long_name`` (CF style). Files are synced after eac
 ``xarray.open_dataset`` reads them at any moment. No Taichi here."""
 
 import os
+import time
 from pathlib import Path
 
-import netCDF4
-import numpy as np
+# A reader (xarray, ncdump) may hold a file open while the run appends: HDF5's file
+# locking would make the writer's open fail. Every append opens, writes, syncs and closes.
+os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
+
+import netCDF4  # noqa: E402
+import numpy as np  # noqa: E402
 
 # name: (units, long_name) of every variable the run writes
 VARIABLES = {
@@ -75,8 +80,17 @@ class RecordFile:
                 ds[name][:] = val
 
     def append(self, **values) -> None:
-        """Append one record (arrays for the fixed dims, scalars otherwise)."""
-        with netCDF4.Dataset(self.path, "a") as ds:
+        """Append one record (arrays for the fixed dims, scalars otherwise); a failed open
+        (a reader in the way) is retried for a few seconds."""
+        for attempt in range(20):
+            try:
+                ds = netCDF4.Dataset(self.path, "a")
+                break
+            except OSError:
+                if attempt == 19:
+                    raise
+                time.sleep(0.25)
+        with ds:
             k = len(ds.dimensions[self.record_dim])
             for name, val in values.items():
                 ds[name][k, ...] = val

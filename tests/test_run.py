@@ -187,3 +187,25 @@ def test_periodic_control_runs_and_keeps_particles_in_the_cell(tmp_path, cache_d
     assert float(np.abs(sn.x).max()) <= half and float(np.abs(sn.y).max()) <= half
     # particles outside the silo's circle exist: the side wall is gone
     assert float(np.hypot(sn.x, sn.y).max()) > 0.5 * load_spec(TINY).silo.diameter
+
+
+def test_outputs_readable_while_the_run_writes(tmp_path, cache_dir):
+    """A reader holding the files open must not make the run fail."""
+    out = tmp_path / "busy"
+    proc = run_cli("--out", str(out), "--set", PERIODS, wait=False)
+    opened, deadline = [], time.time() + 600
+    while proc.poll() is None and time.time() < deadline:
+        if (out / "timeseries.nc").exists():
+            try:
+                opened.append(xr.open_dataset(out / "timeseries.nc"))  # kept open on purpose
+                n = opened[-1].sizes["time"]
+            except (OSError, KeyError, ValueError):
+                n = None
+            if n:
+                float(opened[-1].column_height[n - 1])
+        time.sleep(0.05)
+    assert proc.wait() == 0, proc.stderr.read()
+    assert len(opened) > 3
+    for ds in opened:
+        ds.close()
+    assert json.loads((out / "status.json").read_text())["state"] == "complete"
