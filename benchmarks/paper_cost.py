@@ -17,22 +17,13 @@ import time
 from taichi_dem import backend
 
 
-def main(argv=None):
-    p = argparse.ArgumentParser()
-    p.add_argument("spec")
-    p.add_argument("--steps", type=int, default=200)
-    p.add_argument("--arch", default="cpu")
-    args = p.parse_args(argv)
-    used = backend.init(args.arch)
-    from taichi_dem.constants import derive
+def dense_system(spec, consts):
+    """The spec's system filled with a dense FCC bed (spheres touching), tube vibrating."""
     import numpy as np
 
     from taichi_dem.packing import fcc_block
-    from taichi_dem.spec import load_spec
     from taichi_dem.system import Geometry, build_engine
 
-    spec = load_spec(args.spec)
-    c = derive(spec)
     n = spec.particles.count
     geo = Geometry.of(spec)
     d = spec.particles.diameter
@@ -42,9 +33,25 @@ def main(argv=None):
     free = ((r < geo.tube_r_in - d / 2) | (r > geo.tube_r_out + d / 2) | (x[:, 2] < geo.tube_z_lo - d / 2))
     if not geo.periodic:
         free &= r < geo.silo_radius - d / 2
-    x = x[free][:n]
-    eng = build_engine(spec, consts=c)
-    eng.set_state(x, consts=c)
+    eng = build_engine(spec, consts=consts)
+    eng.set_state(x[free][:n], consts=consts)
+    return eng
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser()
+    p.add_argument("spec")
+    p.add_argument("--steps", type=int, default=200)
+    p.add_argument("--arch", default="cpu")
+    args = p.parse_args(argv)
+    used = backend.init(args.arch)
+    from taichi_dem.constants import derive
+    from taichi_dem.spec import load_spec
+
+    spec = load_spec(args.spec)
+    c = derive(spec)
+    n = spec.particles.count
+    eng = dense_system(spec, c)
     eng.step(200)
     t0 = time.perf_counter()
     eng.step(args.steps)

@@ -1,0 +1,64 @@
+"""One prepared device check: correctness of the CUDA backend against the CPU's numbers,
+then GPU throughput on the vibrated paper system.
+
+    python benchmarks/gpu_check.py [--arch gpu] [--steps 2000] [--n 200000]
+
+1. Single impacts through the engine's kernels (taichi_dem.collision) on this backend,
+   compared with the exact collision integral (scipy, no engine): restitution at
+   0.01-3 m/s, particle-particle and particle-wall, must agree within 0.5%, as on the CPU.
+2. The paper system (registry/paper_baseline.json, dense bed, tube vibrating):
+   particle-steps/s over ``--steps`` steps (ti.sync() before the clock stops).
+Prints one JSON line; record it in benchmarks/RESULTS.md with the card's name.
+"""
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser()
+    p.add_argument("--arch", default="gpu")
+    p.add_argument("--steps", type=int, default=2000)
+    p.add_argument("--n", type=int)
+    args = p.parse_args(argv)
+    from taichi_dem import backend
+    used = backend.init(args.arch)
+    import taichi as ti
+
+    from taichi_dem import theory
+    from taichi_dem.collision import collide
+    from taichi_dem.constants import derive
+    from taichi_dem.spec import load_spec
+
+    spec = load_spec(ROOT / "registry" / "paper_baseline.json")
+    c = derive(spec)
+    worst = 0.0
+    for partner, rho, m_eff in (("particle", c.rho_pp, c.mass / 2), ("wall", c.rho_pw, c.mass)):
+        for v in (0.01, 0.1, 1.0, 3.0):
+            eps = collide(spec, partner, v)["restitution"]
+            worst = max(worst, abs(eps / theory.exact_restitution(v, rho, m_eff, c.damping_normal) - 1))
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from paper_cost import dense_system
+
+    if args.n:
+        spec = spec.model_copy(update={"particles": spec.particles.model_copy(update={"count": args.n})})
+    eng = dense_system(spec, c)
+    eng.step(200)
+    ti.sync()
+    t0 = time.perf_counter()
+    eng.step(args.steps)
+    ti.sync()
+    rate = args.steps / (time.perf_counter() - t0)
+    n = spec.particles.count
+    print(json.dumps({"backend": used, "restitution_worst_rel_error": float(worst), "restitution_ok": bool(worst < 5e-3),
+                      "particles": n, "steps_per_s": rate, "particle_steps_per_s": rate * n,
+                      "paper_run_minutes": 70 * 0.1 / c.dt / rate / 60}))
+
+
+if __name__ == "__main__":
+    main()
