@@ -80,6 +80,23 @@ class Observer:
             elif r > r_out:
                 ti.atomic_add(self.hist_out[kz], 1)
 
+    def set_tracers(self, ids: np.ndarray) -> None:
+        self.tracer_ids = ti.field(ti.i32, len(ids))
+        self.tracer_ids.from_numpy(np.asarray(ids, dtype=np.int32))
+        self.tracer_xv = ti.Vector.field(6, ti.f64, len(ids))
+
+    @ti.kernel
+    def _gather_tracers(self):
+        x, v = ti.static(self.engine.state.x, self.engine.state.v)
+        for k in self.tracer_ids:
+            i = self.tracer_ids[k]
+            self.tracer_xv[k] = ti.Vector([x[i][0], x[i][1], x[i][2], v[i][0], v[i][1], v[i][2]])
+
+    def tracers(self) -> np.ndarray:
+        """(n_tracers, 6): x, y, z, vx, vy, vz of the tracers, gathered on the device."""
+        self._gather_tracers()
+        return self.tracer_xv.to_numpy()
+
     def surface(self, hist: np.ndarray, layer: float) -> float:
         """z of a region's free surface from its histogram (module docstring)."""
         keep_above = 0.5 * layer

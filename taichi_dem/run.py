@@ -134,6 +134,7 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
             observer.restore_profile(ckpt)
             tracer_ids = ckpt["tracer_ids"]
             k0 = int(ckpt["sample"])
+        observer.set_tracers(tracer_ids)
         attrs = {"title": f"taichi_dem run {spec.name}", "Conventions": "CF-1.8",
                  "observables": observables_doc, "period_s": 1.0 / vib.frequency, "dt_s": consts.dt,
                  "tube_inner_radius_m": geo.tube_r_in, "tube_outer_radius_m": geo.tube_r_out,
@@ -155,9 +156,8 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
             tube_lo = geo.tube_z_lo + vib.amplitude * math.sin(omega * t)
             obs = observer.sample(tube_lo)
             files["timeseries"].append(time=t, tube_z=tube_lo, tube_vz=vib.amplitude * omega * math.cos(omega * t), **obs)
-            x = engine.state.x.to_numpy()[tracer_ids]  # small gather; fields are host-visible on CPU
-            v = engine.state.v.to_numpy()[tracer_ids]
-            files["tracers"].append(time=t, x=x[:, 0], y=x[:, 1], z=x[:, 2], vx=v[:, 0], vy=v[:, 1], vz=v[:, 2])
+            xv = observer.tracers()
+            files["tracers"].append(time=t, **{k: xv[:, c] for c, k in enumerate(("x", "y", "z", "vx", "vy", "vz"))})
             return obs
 
         def snapshot():
