@@ -1,0 +1,70 @@
+"""Where a step's time goes, on the dense bed of benchmarks/throughput.py.
+
+    python benchmarks/profile_step.py [--n 20000] [--repeats 300]
+
+Times each kernel of a step separately (ti.sync() around each block): force evaluation
+(contacts + walls + gravity), the fused half kicks and drift, the closing kick, a neighbour
+rebuild, one observables sample of the vibrated system, and the whole step with the
+engine's Python loop; reports the rebuild frequency of the bed and the share of each part.
+"""
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser()
+    p.add_argument("--n", type=int, default=20000)
+    p.add_argument("--repeats", type=int, default=300)
+    args = p.parse_args(argv)
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from taichi_dem import backend
+    backend.init("cpu")
+    import taichi as ti
+
+    from taichi_dem.constants import derive
+    from taichi_dem.contact_law import vec3
+    from taichi_dem.spec import load_spec
+    from throughput import build_bed
+
+    spec = load_spec(ROOT / "registry" / "paper_baseline.json")
+    c = derive(spec)
+    eng = build_bed(args.n, spec, c)
+    eng.step(500)
+    g = vec3(*eng.gravity)
+
+    def ms(f, reps):
+        f()
+        ti.sync()
+        t0 = time.perf_counter()
+        for _ in range(reps):
+            f()
+        ti.sync()
+        return (time.perf_counter() - t0) / reps * 1e3
+
+    r0 = eng.nlist.rebuilds
+    step = ms(lambda: eng.step(1), args.repeats)
+    every = args.repeats / max(1, eng.nlist.rebuilds - r0)
+    parts = {
+        "forces": ms(lambda: eng.forces.compute(g, c.dt, eng.time), args.repeats),
+        "kicks_drift": ms(lambda: eng.integrator.kicks_drift(c.dt, 2), args.repeats),
+        "closing_kick": ms(lambda: eng.integrator.kick(c.dt), args.repeats),
+        "rebuild": ms(lambda: eng.nlist.rebuild(eng.state.x, eng.state.radius), max(10, args.repeats // 10)),
+    }
+    per_step = {"forces": parts["forces"], "kicks_drift": parts["kicks_drift"],
+                "rebuild_amortised": parts["rebuild"] / every}
+    per_step["python_and_launch"] = max(0.0, step - sum(per_step.values()))
+    out = {"n": args.n, "step_ms": step, "rebuild_every_steps": every, "kernel_ms": parts,
+           "share_of_step": {k: v / step for k, v in per_step.items()}}
+    for k, v in per_step.items():
+        print(f"{k:>20}: {v:7.3f} ms/step ({100 * v / step:4.1f}%)", file=sys.stderr)
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
