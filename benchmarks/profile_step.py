@@ -50,11 +50,12 @@ def main(argv=None):
     r0 = eng.nlist.rebuilds
     step = ms(lambda: eng.step(1), args.repeats)
     every = args.repeats / max(1, eng.nlist.rebuilds - r0)
+    # kernels that do not move the particles first; the kicks (which do) last
     parts = {
         "forces": ms(lambda: eng.forces.compute(g, c.dt, eng.time), args.repeats),
-        "kicks_drift": ms(lambda: eng.integrator.kicks_drift(c.dt, 2), args.repeats),
-        "closing_kick": ms(lambda: eng.integrator.kick(c.dt), args.repeats),
         "rebuild": ms(lambda: eng.nlist.rebuild(eng.state.x, eng.state.radius), max(10, args.repeats // 10)),
+        "closing_kick": ms(lambda: eng.integrator.kick(0.0), args.repeats),
+        "kicks_drift": ms(lambda: eng.integrator.kicks_drift(0.0, 2), args.repeats),
     }
     per_step = {"forces": parts["forces"], "kicks_drift": parts["kicks_drift"],
                 "rebuild_amortised": parts["rebuild"] / every}
