@@ -17,8 +17,8 @@ from .load import Run, load_run, load_runs  # noqa: E402
 from .profiles import radial_profile, stage_profiles  # noqa: E402
 from .stages import Stage, detect_stages, spectral_power  # noqa: E402
 from .sweep import final_rise, load_sweep  # noqa: E402
-from .tracers import acceleration_phases, phase_lag, tracer_kinematics  # noqa: E402
+from .tracers import acceleration_phases, oscillation_amplitude, phase_lag, tracer_kinematics  # noqa: E402
 
 __all__ = ["Run", "load_run", "load_runs", "period_average", "steady_state", "Stage",
            "detect_stages", "spectral_power", "acceleration_phases", "phase_lag",
-           "tracer_kinematics", "stage_profiles", "radial_profile", "load_sweep", "final_rise"]
+           "tracer_kinematics", "oscillation_amplitude", "stage_profiles", "radial_profile", "load_sweep", "final_rise"]

@@ -17,7 +17,7 @@ from .heights import steady_state
 from .load import load_run, load_runs, run_labels
 from .profiles import stage_profiles
 from .stages import detect_stages
-from .tracers import acceleration_phases, phase_lag, tracer_kinematics
+from .tracers import acceleration_phases, oscillation_amplitude, phase_lag, tracer_kinematics
 
 
 def _num(x):
@@ -50,7 +50,8 @@ def summarize(run, tol=None) -> tuple[dict, list]:
         "tracers": [{"tracer": int(k), "z0_m": float(run.tracers.tracer_z0.sel(tracer=k)),
                      "mean_down_acceleration_g": _num(acc.down.sel(tracer=k)),
                      "mean_up_acceleration_g": _num(acc.up.sel(tracer=k)),
-                     "amplitude_m": _num(0.5 * (kin.displacement.sel(tracer=k).max() - kin.displacement.sel(tracer=k).min())),
+                     "oscillation_amplitude_m": _num(oscillation_amplitude(kin.displacement.sel(tracer=k), T,
+                                                                           start=min(2.0, whole - 1) * T)) if whole >= 1 else None,
                      "phase_lag_periods": _num(phase_lag(run.tracers.z.sel(tracer=k), s.tube_z, T)) if whole >= 1 else None}
                     for k in run.tracers.tracer.values],
     }

@@ -44,3 +44,20 @@ def acceleration_phases(acceleration: xr.DataArray, g: float = G) -> xr.Dataset:
     out["down"].attrs.update(units="1", long_name="mean downward acceleration / g")
     out["up"].attrs.update(units="1", long_name="mean upward acceleration / g")
     return out
+
+
+def oscillation_amplitude(displacement: xr.DataArray, period: float, start: float = 0.0) -> xr.DataArray:
+    """Mean over whole periods from ``start`` of half the range (max - min) of the signal
+    within each period: the oscillation amplitude without the net drift."""
+    t = displacement["time"].values
+    n = int(np.floor((t[-1] - start) / period + 1e-9))
+    halves = []
+    for k in range(n):
+        sel = (t >= start + k * period - 1e-9 * period) & (t < start + (k + 1) * period - 1e-9 * period)
+        part = displacement.isel(time=np.nonzero(sel)[0])
+        halves.append(0.5 * (part.max("time") - part.min("time")))
+    if not halves:
+        raise ValueError("no whole period after start")
+    out = xr.concat(halves, dim="period").mean("period")
+    out.attrs.update(units=displacement.attrs.get("units", "m"), long_name="oscillation amplitude (mean half range per period)")
+    return out

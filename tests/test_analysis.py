@@ -94,3 +94,14 @@ def test_period_average_and_steady_state():
     # 0.01 exp(-t/3T) < 2e-4 (minus the tail's own offset) from about t = 11.7 T
     assert st["reached"] and 10 * T <= st["time"] <= 13 * T
     assert st["value"] == pytest.approx(0.01, rel=0.02)
+
+
+def test_oscillation_amplitude_ignores_the_drift():
+    t = np.arange(0, 6 * T, T / 100)
+    z = 0.003 * np.sin(2 * np.pi * t / T) + 0.01 * t / T
+    da = xr.DataArray(z, coords={"time": t}, dims="time")
+    # per period the drift adds 0.01 m to the range: half range = 0.003 + ~0.005 drift share;
+    # with the drift removed first the amplitude is exact
+    detrended = da - 0.01 * da.time / T
+    assert float(an.oscillation_amplitude(detrended, T)) == pytest.approx(0.003, rel=1e-3)
+    assert float(an.oscillation_amplitude(da, T, start=2 * T)) > 0.003
