@@ -129,12 +129,13 @@ def fig_profiles(profiles_by_stage, run=None):
 def fig_comparison(series_by_run, period):
     """Capillary rise (period means) of several runs, e.g. baseline versus controls."""
     fig, ax = plt.subplots(figsize=(7, 4))
-    for name in series_by_run.run.values:
+    for k, name in enumerate(series_by_run.run.values):
+        colour = f"C{k}"
         rise = series_by_run.capillary_rise.sel(run=name).dropna("time")
-        ax.plot(rise.time / period, rise * 1e3, lw=0.6, alpha=0.4)
+        ax.plot(rise.time / period, rise * 1e3, lw=0.6, alpha=0.4, color=colour)
         if rise.time[-1] >= period:
             avg = period_average(rise, period)
-            ax.plot((avg.period_start + 0.5 * period) / period, avg * 1e3, "o-", label=str(name))
+            ax.plot((avg.period_start + 0.5 * period) / period, avg * 1e3, "o-", color=colour, label=str(name))
     ax.axhline(0, color="0.5", lw=0.8)
     ax.set_xlabel("t / T")
     ax.set_ylabel("capillary rise $H_c - H_{bed}$ [mm]")
