@@ -102,7 +102,7 @@ def report_sweep(sweep_dir: Path, out: Path) -> int:
             line = series.isel(other=k)
             label = ", ".join(f"{a}={line[a].item()}" for a in others) if others else None
             ax.plot(line[axis], line * 1e3, "o-", label=label)
-        ax.set_xlabel(axis)
+        ax.set_xlabel(f"{axis} (spec units: SI)")
         ax.set_ylabel("capillary rise, last period [mm]")
         ax.set_title(f"sweep {ds.attrs['sweep']}")
         if others:

@@ -31,7 +31,7 @@ def load_sweep(path, complete_only: bool = True) -> xr.Dataset:
     ds = ds.set_index(run=axes).unstack("run") if len(axes) > 1 else ds.swap_dims(run=axes[0])
     for axis in axes:
         ds[axis].attrs.update(long_name=f"sweep axis {axis}", units="spec units (SI)")
-    ds.attrs.update(sweep=index["name"], axes=json.dumps(axes))
+    ds.attrs = {"sweep": index["name"], "axes": json.dumps(axes), "Conventions": "CF-1.8"}  # not one run's
     return ds
 
 
