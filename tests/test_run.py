@@ -24,7 +24,8 @@ FILES = ("timeseries", "tracers", "profiles", "snapshots")
 
 
 def registry_entries():
-    return sorted(p for p in REGISTRY.rglob("*.json") if p.name != "schema.json")
+    """Run specs: everything but the schema and the sweep specs (tests/test_sweep.py)."""
+    return sorted(p for p in REGISTRY.rglob("*.json") if p.name != "schema.json" and "sweeps" not in p.parts)
 
 
 def test_every_registry_entry_validates():
