@@ -210,3 +210,14 @@ def test_outputs_readable_while_the_run_writes(tmp_path, cache_dir):
     for ds in opened:
         ds.close()
     assert json.loads((out / "status.json").read_text())["state"] == "complete"
+
+
+def test_thread_count_does_not_change_the_result(tiny_run, tmp_path):
+    """One thread (pouring its own packing) against the session's run on two threads."""
+    out = tmp_path / "one_thread"
+    env_cache = tmp_path / "own-cache"
+    res = run_cli("--out", str(out), "--set", PERIODS, "--threads", "1", "--cache", str(env_cache))
+    assert res.returncode == 0, res.stderr
+    a, b = read_all(tiny_run), read_all(out)
+    for key in a:
+        assert np.array_equal(a[key], b[key]), key
