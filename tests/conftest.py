@@ -1,3 +1,4 @@
+import json
 import os
 import subprocess
 import sys
@@ -24,6 +25,15 @@ def paper_spec():
 
 def spec_with(*overrides):
     return load_spec(PAPER, list(overrides))
+
+
+def edited_spec(tmp_path, source, edit):
+    """A copy of the spec file ``source`` changed in place by ``edit(data)``, in tmp_path."""
+    data = json.loads(Path(source).read_text())
+    edit(data)
+    path = tmp_path / "edited.json"
+    path.write_text(json.dumps(data))
+    return path
 
 
 TINY = ROOT / "tests" / "data" / "tiny.json"

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from conftest import PAPER, ROOT
+from conftest import PAPER, ROOT, edited_spec
 
 
 def run_collide(*args, spec=PAPER):
@@ -29,14 +29,6 @@ def test_set_override_reaches_the_engine():
     assert json.loads(out.stdout)["restitution"] > 0.85
 
 
-def write_spec(tmp_path, edit):
-    data = json.loads(PAPER.read_text())
-    edit(data)
-    path = tmp_path / "bad.json"
-    path.write_text(json.dumps(data))
-    return path
-
-
 BAD = {
     "unknown key": (lambda d: d["particles"].update(colour="red"), "particles.colour", "unknown key"),
     "negative diameter": (lambda d: d["particles"].update(diameter=-0.001), "particles.diameter", "greater than 0"),
@@ -49,7 +41,7 @@ BAD = {
 @pytest.mark.parametrize("case", BAD)
 def test_bad_spec_one_clear_message(tmp_path, case):
     edit, field, reason = BAD[case]
-    out = run_collide("--partner", "wall", "--vn", "1", spec=write_spec(tmp_path, edit))
+    out = run_collide("--partner", "wall", "--vn", "1", spec=edited_spec(tmp_path, PAPER, edit))
     assert out.returncode == 2
     assert "Traceback" not in out.stderr
     assert out.stderr.count("\n") == 1, out.stderr

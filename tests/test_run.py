@@ -18,7 +18,7 @@ from taichi_dem.schema import schema_text
 from taichi_dem.spec import load_spec
 from taichi_dem.system import Geometry, walls
 
-from conftest import PERIODS, REGISTRY, ROOT, TINY, run_cli
+from conftest import PERIODS, REGISTRY, ROOT, TINY, edited_spec, run_cli
 
 FILES = ("timeseries", "tracers", "profiles", "snapshots")
 
@@ -140,14 +140,6 @@ def test_complete_run_is_not_overwritten_without_force(tiny_run):
     assert {p.name: p.stat().st_mtime_ns for p in tiny_run.iterdir()} == before
 
 
-def bad_spec(tmp_path, edit):
-    data = json.loads(TINY.read_text())
-    edit(data)
-    path = tmp_path / "bad.json"
-    path.write_text(json.dumps(data))
-    return path
-
-
 @pytest.mark.parametrize("edit, needle", [
     (lambda d: d["tube"].update(colour=1), "tube.colour"),
     (lambda d: d["tube"].update(inner_diameter=0.012), "tube.inner_diameter"),
@@ -157,7 +149,7 @@ def bad_spec(tmp_path, edit):
     (lambda d: d["output"].update(samples_per_period=10), "output.samples_per_period"),
 ])
 def test_bad_input_one_message_exit_2(tmp_path, edit, needle):
-    res = run_cli("--out", str(tmp_path / "r"), spec=bad_spec(tmp_path, edit))
+    res = run_cli("--out", str(tmp_path / "r"), spec=edited_spec(tmp_path, TINY, edit))
     assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr, res.stderr
     assert res.stderr.count("\n") == 1
     assert not (tmp_path / "r").exists()
