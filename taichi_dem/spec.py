@@ -69,7 +69,7 @@ class Numerics(_Strict):
         default=0.1, gt=0, le=1.0, description="Verlet skin as a fraction of the diameter"
     )
     contact_capacity: int = Field(
-        default=24, ge=4, le=128, description="neighbour/contact slots per particle"
+        default=16, ge=4, le=128, description="neighbour/contact slots per particle (settled monodisperse beds use at most 12)"
     )
     arch: Literal["cpu", "gpu", "auto"] = Field(default="cpu", description="Taichi backend")
     cpu_threads: int | None = Field(default=None, ge=1, description="CPU threads (None: all)")
