@@ -11,7 +11,7 @@ import taichi as ti
 
 from .contact_law import contact_force, vec3
 from .domain import min_image
-from .walls import wall_contact
+from .walls import wall_contact, wall_motion
 
 
 @ti.data_oriented
@@ -22,12 +22,16 @@ class ForceField:
         self.period = nlist.period
         self.pp_friction = pp_friction  # struct field: mu_s, mu_r of particle-particle contacts
         self.wall_history = wall_history  # ξ per particle and wall
+        self.wall_dz = ti.field(ti.f64, max(1, n_walls))  # this step's wall offsets along z
+        self.wall_vel = ti.Vector.field(3, ti.f64, max(1, n_walls))  # and velocities
 
     @ti.kernel
     def compute(self, gravity: vec3, dt: ti.f64, time: ti.f64):
         x, v, w, f, t = ti.static(self.state.x, self.state.v, self.state.w, self.state.f, self.state.t)
         radius, mass, inertia = ti.static(self.state.radius, self.state.mass, self.state.inertia)
         count, partner, history = ti.static(self.nlist.count, self.nlist.partner, self.nlist.history)
+        for k in ti.static(range(self.n_walls)):  # once per step, before the particle loop
+            self.wall_dz[k], self.wall_vel[k] = wall_motion(self.walls[k], time)
         ti.loop_config(serialize=self.state.serial)
         for i in range(self.state.n):
             ri = radius[i]
@@ -57,7 +61,7 @@ class ForceField:
                 else:
                     history[i, s] = vec3(0.0)  # contact open: history deleted
             for k in ti.static(range(self.n_walls)):
-                delta, en, vw = wall_contact(self.walls[k], x[i], ri, time)
+                delta, en, vw = wall_contact(self.walls[k], x[i], ri, self.wall_dz[k], self.wall_vel[k])
                 if delta > 0.0:
                     vc = vw - v[i] - w[i].cross(ri * en)
                     fn, ft, mr, xi = contact_force(

@@ -98,12 +98,20 @@ class AnnulusWall:
 
 
 @ti.func
-def wall_contact(wall: ti.template(), x: vec3, radius: ti.f64, t: ti.f64):
-    """(overlap, en from the particle to the wall, wall velocity) for one wall at time t."""
-    delta = -1.0
-    en = vec3(0.0, 0.0, 1.0)
+def wall_motion(wall: ti.template(), t: ti.f64):
+    """(z offset, velocity) of a wall at time t; the same for every particle, so the force
+    kernel evaluates it once per step."""
     dz = wall.amp * ti.sin(wall.omega * t)
     vel = wall.velocity + vec3(0.0, 0.0, wall.amp * wall.omega * ti.cos(wall.omega * t))
+    return dz, vel
+
+
+@ti.func
+def wall_contact(wall: ti.template(), x: vec3, radius: ti.f64, dz: ti.f64, vel: vec3):
+    """(overlap, en from the particle to the wall, wall velocity) for one wall displaced by
+    ``dz`` along z and moving with ``vel`` (from ``wall_motion``)."""
+    delta = -1.0
+    en = vec3(0.0, 0.0, 1.0)
     if wall.kind == PLANE:
         dist = (x - wall.point).dot(wall.normal) - dz * wall.normal[2]
         delta = radius - dist
