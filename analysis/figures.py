@@ -45,21 +45,22 @@ def fig_snapshot(run, index=-1, slab=None):
     sc.set_clim(-lim, lim)
     ax.add_collection(sc)
     fig.colorbar(sc, ax=ax, label="$v_z$ [m/s]", shrink=0.8)
-    tube, vib = run.spec["tube"], run.spec["vibration"]
-    z_lo = tube["bottom"] + vib["amplitude"] * np.sin(2 * np.pi * vib["frequency"] * t)
-    r_in, r_out = 0.5 * tube["inner_diameter"], 0.5 * tube["inner_diameter"] + tube["wall_thickness"]
+    attrs = run.series.attrs  # sizes as the run derived them
+    z_lo = float(run.series.tube_z.sel(time=t, method="nearest"))
+    r_in, r_out, half = attrs["tube_inner_radius_m"], attrs["tube_outer_radius_m"], attrs["lateral_reach_m"]
+    length = run.spec["tube"]["length"]
     for sgn in (-1, 1):
-        ax.fill_betweenx([z_lo * 1e3, (z_lo + tube["length"]) * 1e3], sgn * r_in * 1e3, sgn * r_out * 1e3,
+        ax.fill_betweenx([z_lo * 1e3, (z_lo + length) * 1e3], sgn * r_in * 1e3, sgn * r_out * 1e3,
                          color="0.3", label="tube" if sgn > 0 else None)
-    silo = run.spec["silo"]
+    bottom = run.spec["silo"]["bottom"]
     top = float(np.nanmax(z)) * 1e3 + 5
-    half = 0.5 * silo["diameter"] * (np.sqrt(np.pi / 4) if run.spec["controls"]["periodic_lateral"] else 1.0)
-    style = dict(color="0.2", lw=2) if not run.spec["controls"]["periodic_lateral"] else dict(color="0.5", lw=1, ls=":")
+    periodic = run.spec["controls"]["periodic_lateral"]
+    style = dict(color="0.5", lw=1, ls=":") if periodic else dict(color="0.2", lw=2)
     for sgn in (-1, 1):
-        ax.plot([sgn * half * 1e3] * 2, [silo["bottom"] * 1e3, top], **style)
-    ax.plot([-half * 1e3, half * 1e3], [silo["bottom"] * 1e3] * 2, color="0.2", lw=2)
+        ax.plot([sgn * half * 1e3] * 2, [bottom * 1e3, top], **style)
+    ax.plot([-half * 1e3, half * 1e3], [bottom * 1e3] * 2, color="0.2", lw=2)
     ax.set_xlim(-half * 1e3 - 1, half * 1e3 + 1)
-    ax.set_ylim(silo["bottom"] * 1e3 - 1, top)
+    ax.set_ylim(bottom * 1e3 - 1, top)
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("z [mm]")
     ax.set_aspect("equal")

@@ -27,7 +27,7 @@ def dense_system(spec, consts):
     n = spec.particles.count
     geo = Geometry.of(spec)
     d = spec.particles.diameter
-    half = geo.half_width if geo.periodic else geo.silo_radius
+    half = geo.lateral_reach
     x = fcc_block(3 * n, d, (-half, -half), (half, half), geo.bottom, seed=spec.numerics.seed)
     r = np.hypot(x[:, 0], x[:, 1])
     free = ((r < geo.tube_r_in - d / 2) | (r > geo.tube_r_out + d / 2) | (x[:, 2] < geo.tube_z_lo - d / 2))

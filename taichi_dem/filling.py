@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .constants import derive
+from .rundir import save_arrays
 from .system import Geometry, build_engine
 
 
@@ -52,7 +53,7 @@ def lattice(spec, geo: Geometry, n: int) -> np.ndarray:
     r = 0.5 * d
     s = spec.filling.lattice_spacing * d
     gap = 0.5 * (s - d) + 1e-3 * d
-    reach = geo.half_width if geo.periodic else geo.silo_radius
+    reach = geo.lateral_reach
     layers, count, z, k = [], 0, geo.bottom + r + gap, 0
     while count < n:
         shift = 0.5 * s * (k % 2)
@@ -114,7 +115,5 @@ def fill(spec, cache_dir: Path | None = None, progress=None) -> dict:
     settle(bed, spec, "levelling", progress)
     state = bed.get_state()
     cache_dir.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez(tmp, **state)
-    os.replace(tmp, path)
+    save_arrays(path, state)
     return state

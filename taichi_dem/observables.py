@@ -41,7 +41,7 @@ class Observer:
         self.prof_sum = ti.field(ti.f64, profile_bins)
         self.prof_count = ti.field(ti.i32, profile_bins)
         area_in = math.pi * geo.tube_r_in**2
-        area_out = (4 * geo.half_width**2 if geo.periodic else math.pi * geo.silo_radius**2) - math.pi * geo.tube_r_out**2
+        area_out = geo.cross_section - math.pi * geo.tube_r_out**2
         disc = math.pi * radius**2
         self.layer_in = HEX_PACKING_2D * area_in / disc
         self.layer_out = HEX_PACKING_2D * area_out / disc

@@ -138,6 +138,7 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
         attrs = {"title": f"taichi_dem run {spec.name}", "Conventions": "CF-1.8",
                  "observables": observables_doc, "period_s": 1.0 / vib.frequency, "dt_s": consts.dt,
                  "tube_inner_radius_m": geo.tube_r_in, "tube_outer_radius_m": geo.tube_r_out,
+                 "lateral_reach_m": geo.lateral_reach,
                  "vibration_amplitude_m": vib.amplitude, "vibration_frequency_Hz": vib.frequency}
         files = open_outputs(run_dir, len(tracer_ids), spec.output.profile_bins, engine.n, attrs)
         if ckpt is None:

@@ -9,10 +9,13 @@ with one message that names the file, the field and the reason.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from .geometry import Geometry
 
 Positive = Field(gt=0)
 
@@ -153,13 +156,10 @@ class RunSpec(_Strict):
     def _geometry_fits(self):
         d = self.particles.diameter
         if self.tube is not None and self.silo is not None:
-            outer = 0.5 * self.tube.inner_diameter + self.tube.wall_thickness
-            half = 0.5 * self.silo.diameter
-            if self.controls.periodic_lateral:
-                half = 0.5 * (3.141592653589793 / 4.0) ** 0.5 * self.silo.diameter
-            if half - outer < d:
-                raise ValueError(f"tube.inner_diameter/wall_thickness: the tube (outer radius {outer:g} m) "
-                                 f"leaves less than one particle diameter to the silo wall ({half:g} m)")
+            geo = Geometry.from_sections(self.silo, self.tube, self.controls.periodic_lateral)
+            if geo.lateral_reach - geo.tube_r_out < d:
+                raise ValueError(f"tube.inner_diameter/wall_thickness: the tube (outer radius {geo.tube_r_out:g} m) "
+                                 f"leaves less than one particle diameter to the silo wall ({geo.lateral_reach:g} m)")
             if self.tube.inner_diameter < 2 * d:
                 raise ValueError("tube.inner_diameter: must be at least two particle diameters")
             if self.tube.bottom <= self.silo.bottom + d:
@@ -171,23 +171,20 @@ class RunSpec(_Strict):
             if self.vibration is not None and self.tube.bottom - self.vibration.amplitude < self.silo.bottom + d:
                 raise ValueError("vibration.amplitude: at its lowest the tube would come within one "
                                  "particle diameter of the silo bottom")
-            top = self.silo.bottom + self.silo.height
-            if self.vibration is not None and top < level + self.vibration.amplitude + 4 * d:
+            if self.vibration is not None and geo.top < level + self.vibration.amplitude + 4 * d:
                 raise ValueError("silo.height: the domain must reach above the bed top plus the amplitude")
         return self
 
     def estimated_bed_top(self) -> float:
         """z of the bed top for the particle count at solid fraction 0.6 (PHYSICS.md §5)."""
+        geo = Geometry.from_sections(self.silo, self.tube, self.controls.periodic_lateral)
         d = self.particles.diameter
-        vol = self.particles.count * 3.141592653589793 * d**3 / 6.0 / 0.6
-        area = 3.141592653589793 / 4.0 * self.silo.diameter**2
-        outer = 0.5 * self.tube.inner_diameter + self.tube.wall_thickness
-        base = vol / area + self.silo.bottom
-        if base <= self.tube.bottom:
+        vol = self.particles.count * math.pi * d**3 / 6.0 / 0.6
+        base = vol / geo.cross_section + geo.bottom
+        if base <= geo.tube_z_lo:
             return base
-        ring = 3.141592653589793 * (outer**2 - (0.5 * self.tube.inner_diameter) ** 2)
-        below = (self.tube.bottom - self.silo.bottom) * area
-        return self.tube.bottom + (vol - below) / (area - ring)
+        below = (geo.tube_z_lo - geo.bottom) * geo.cross_section
+        return geo.tube_z_lo + (vol - below) / (geo.cross_section - geo.tube_wall_area)
 
     def require_system(self) -> None:
         """Raise ValueError unless the sections of a full run are present."""

@@ -7,47 +7,12 @@ of the bottom and the side to zero; the tube keeps the particle-wall coefficient
 """
 
 import math
-from dataclasses import dataclass
 
 from .constants import Constants, derive
-from .domain import Domain
 from .engine import Engine
+from .geometry import Geometry
 from .spec import RunSpec
 from .walls import AnnulusWall, CylinderWall, PlaneWall
-
-
-@dataclass(frozen=True)
-class Geometry:
-    """Derived sizes of the system [m]."""
-
-    silo_radius: float
-    half_width: float  # periodic control: half the side of the square cell
-    tube_r_in: float
-    tube_r_out: float
-    tube_z_lo: float
-    tube_z_hi: float
-    bottom: float
-    top: float
-    periodic: bool
-
-    @classmethod
-    def of(cls, spec: RunSpec) -> "Geometry":
-        spec.require_system()
-        s, t = spec.silo, spec.tube
-        r_in = 0.5 * t.inner_diameter
-        return cls(silo_radius=0.5 * s.diameter,
-                   half_width=0.5 * math.sqrt(math.pi / 4.0) * s.diameter,
-                   tube_r_in=r_in, tube_r_out=r_in + t.wall_thickness,
-                   tube_z_lo=t.bottom, tube_z_hi=t.bottom + t.length,
-                   bottom=s.bottom, top=s.bottom + s.height,
-                   periodic=spec.controls.periodic_lateral)
-
-    def domain(self, diameter: float) -> Domain:
-        if self.periodic:
-            h = self.half_width
-            return Domain((-h, -h, self.bottom - diameter), (h, h, self.top), (True, True, False))
-        h = self.silo_radius + diameter
-        return Domain((-h, -h, self.bottom - diameter), (h, h, self.top))
 
 
 def walls(spec: RunSpec, consts: Constants, geo: Geometry, vibrating: bool) -> list:
