@@ -3,11 +3,20 @@
 import xarray as xr
 
 
+def _pooled(profiles: xr.Dataset, periods: xr.DataArray) -> xr.DataArray:
+    """Sample-weighted mean of the per-period profiles selected by the boolean ``periods``."""
+    part = profiles.where(periods, drop=True)
+    weights = part["samples"]
+    return (part["mean_vz"].fillna(0) * weights).sum("period") / weights.sum("period")
+
+
+def _starts_in(profiles: xr.Dataset, start: float, end: float) -> xr.DataArray:
+    return (profiles.period_start >= start) & (profiles.period_start < end)
+
+
 def radial_profile(profiles: xr.Dataset, start: float, end: float) -> xr.DataArray:
     """Sample-weighted mean of the per-period profiles whose period starts in [start, end)."""
-    sel = profiles.where((profiles.period_start >= start) & (profiles.period_start < end), drop=True)
-    weights = sel["samples"]
-    prof = (sel["mean_vz"].fillna(0) * weights).sum("period") / weights.sum("period")
+    prof = _pooled(profiles, _starts_in(profiles, start, end))
     prof.attrs.update(units="m s-1", long_name=f"mean vertical velocity, {start:.3g}-{end:.3g} s")
     return prof
 
@@ -20,12 +29,10 @@ def stage_profiles(profiles: xr.Dataset, stages) -> xr.DataArray:
         sel = False
         for st in stages:
             if st.name == name:
-                sel = sel | ((profiles.period_start >= st.start) & (profiles.period_start < st.end))
+                sel = sel | _starts_in(profiles, st.start, st.end)
         if int(sel.sum()) == 0:
             continue
-        part = profiles.where(sel, drop=True)
-        w = part["samples"]
-        rows.append((part["mean_vz"].fillna(0) * w).sum("period") / w.sum("period"))
+        rows.append(_pooled(profiles, sel))
         names.append(name)
     if not rows:
         raise ValueError("no whole period of the profiles lies inside any stage")

@@ -43,11 +43,15 @@ def versions() -> dict:
             "numpy": np.__version__, "python": platform.python_version(), "git_commit": commit}
 
 
+def save_arrays(path: Path, arrays: dict) -> None:
+    """Atomic write of an .npz of arrays (no pickle): a crash leaves the old file or the new."""
+    tmp = path.with_name(path.stem + ".tmp.npz")
+    np.savez(tmp, **arrays)
+    os.replace(tmp, path)
+
+
 def save_checkpoint(run_dir: Path, state: dict) -> None:
-    """Atomic write of checkpoint.npz (arrays only, no pickle)."""
-    tmp = run_dir / "checkpoint.tmp.npz"
-    np.savez(tmp, **state)
-    os.replace(tmp, run_dir / "checkpoint.npz")
+    save_arrays(run_dir / "checkpoint.npz", state)
 
 
 def load_checkpoint(run_dir: Path) -> dict | None:
