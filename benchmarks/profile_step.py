@@ -28,7 +28,6 @@ def main(argv=None):
     import taichi as ti
 
     from taichi_dem.constants import derive
-    from taichi_dem.contact_law import vec3
     from taichi_dem.spec import load_spec
     from throughput import build_bed
 
@@ -36,7 +35,6 @@ def main(argv=None):
     c = derive(spec)
     eng = build_bed(args.n, spec, c)
     eng.step(500)
-    g = vec3(*eng.gravity)
 
     def ms(f, reps):
         f()
@@ -52,7 +50,7 @@ def main(argv=None):
     every = args.repeats / max(1, eng.nlist.rebuilds - r0)
     # kernels that do not move the particles first; the kicks (which do) last
     parts = {
-        "forces": ms(lambda: eng.forces.compute(g, c.dt, eng.time), args.repeats),
+        "forces": ms(lambda: eng.forces.compute(c.dt, eng.time), args.repeats),
         "rebuild": ms(lambda: eng.nlist.rebuild(eng.state.x, eng.state.radius), max(10, args.repeats // 10)),
         "closing_kick": ms(lambda: eng.integrator.kick(0.0), args.repeats),
         "kicks_drift": ms(lambda: eng.integrator.kicks_drift(0.0, 2), args.repeats),

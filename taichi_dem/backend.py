@@ -42,3 +42,10 @@ def init(arch: str = "cpu", cpu_threads: int | None = None) -> str:
         used = "cpu"  # Taichi fell back silently
     _active.update(requested=arch, arch=used)
     return used
+
+
+def active_arch() -> str:
+    """The backend in use ('cpu' or 'cuda'); initialises the CPU backend if none was chosen."""
+    if not _active:
+        init("cpu")
+    return _active["arch"]

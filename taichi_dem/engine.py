@@ -5,6 +5,7 @@ together. The same object runs full systems and the single-collision tool."""
 import numpy as np
 import taichi as ti
 
+from . import backend
 from .constants import Constants
 from .domain import Domain
 from .contact_law import LawParams, vec3
@@ -22,10 +23,13 @@ class Engine:
 
     ``skin`` is the Verlet skin [m]; the list is rebuilt when a particle has moved more than
     skin/2 since the last rebuild, or every ``rebuild_every`` steps when that is given.
+    ``half_list`` picks the force scheme (forces.py): each pair evaluated once and scattered
+    by slabs (the default on the CPU), or gathered by both partners (the default on a GPU,
+    and wherever no axis is open for slabs).
     """
 
     def __init__(self, consts: Constants, n: int, domain, walls=(), *, skin: float,
-                 capacity: int, rebuild_every: int | None = None):
+                 capacity: int, rebuild_every: int | None = None, half_list: bool | None = None):
         self.n = n
         self.skin = skin
         self.rebuild_every = rebuild_every
@@ -35,19 +39,20 @@ class Engine:
         self.state = ParticleState(n)
         cell = 2.0 * consts.radius + skin
         self.domain = domain if isinstance(domain, Domain) else Domain(tuple(domain[0]), tuple(domain[1]))
-        self.nlist = NeighborList(n, capacity, self.domain, cell, skin, self.state.serial)
+        if half_list is None:
+            half_list = backend.active_arch() == "cpu" and not all(self.domain.periodic)
+        self.nlist = NeighborList(n, capacity, self.domain, cell, skin, self.state.serial, half=half_list)
         self.n_walls = len(walls)
         self.walls = Wall.field(shape=max(1, self.n_walls))
         self.wall_history = ti.Vector.field(3, ti.f64, (n, max(1, self.n_walls)))
         self.law = LawParams.field(shape=())
         self.pp_friction = Friction.field(shape=())
-        self.gravity = np.array([0.0, 0.0, -consts.gravity])
-        self.set_constants(consts)
-        for k, w in enumerate(walls):
-            self.set_wall(k, w)
         self.forces = ForceField(self.state, self.nlist, self.walls, self.n_walls, self.law,
                                  self.pp_friction, self.wall_history)
         self.integrator = VelocityVerlet(self.state, self.nlist.x_ref, self.domain)
+        self.set_constants(consts)
+        for k, w in enumerate(walls):
+            self.set_wall(k, w)
 
     # -- configuration ------------------------------------------------------------
     def set_constants(self, c: Constants) -> None:
@@ -57,6 +62,7 @@ class Engine:
         self.pp_friction[None] = dict(mu_s=c.mu_s_pp, mu_r=c.mu_r_pp)
         self.dt = c.dt
         self.gravity = np.array([0.0, 0.0, -c.gravity])
+        self.forces.gravity[None] = self.gravity
 
     def set_wall(self, k: int, wall) -> None:
         self.walls[k] = wall.as_struct()
@@ -83,16 +89,21 @@ class Engine:
 
     def refresh_forces(self) -> None:
         """Evaluate the forces of the current state (after changing walls or constants)."""
-        self.forces.compute(vec3(*self.gravity), 0.0, self.time)
+        self.forces.compute(0.0, self.time)
 
     # -- stepping -----------------------------------------------------------------
     def step(self, nsteps: int = 1) -> None:
         """Advance ``nsteps`` velocity-Verlet steps, rebuilding the neighbour list when a
-        particle has moved more than half the skin (or every ``rebuild_every`` steps)."""
-        g = vec3(*self.gravity)
+        particle has moved more than half the skin (or every ``rebuild_every`` steps).
+
+        Within the call the closing half kick of one step, the opening half kick of the next
+        and its drift run in one kernel; the state is synchronised (x, v and forces at the
+        same time) when the call returns."""
+        if nsteps <= 0:
+            return
         dt = self.dt
+        moved = self.integrator.kicks_drift(dt, 1)
         for k in range(nsteps):
-            moved = self.integrator.kicks_drift(dt, 1 if k == 0 else 2)
             self.steps += 1
             if self.rebuild_every is not None:
                 due = self.steps - self._last_rebuild >= self.rebuild_every
@@ -102,9 +113,10 @@ class Engine:
                 self.nlist.rebuild(self.state.x, self.state.radius)
                 self._last_rebuild = self.steps
             self.time = self.steps * dt
-            self.forces.compute(g, dt, self.time)
-        if nsteps > 0:
-            self.integrator.kick(dt)
+            self.forces.compute(dt, self.time)
+            if k < nsteps - 1:
+                moved = self.integrator.kicks_drift(dt, 2)
+        self.integrator.kick(dt)
 
     def field_bytes(self) -> dict[str, int]:
         """Bytes held in Taichi fields, by owner (particle state, neighbour list, walls)."""
@@ -132,6 +144,7 @@ class Engine:
         and their history, wall history, rebuild reference positions, step count."""
         out = self.state.get()
         out.update({f"contact_{k}": v for k, v in self.nlist.export().items()})
+        out["contact_half_list"] = np.bool_(self.nlist.half)
         out["x_ref"] = self.nlist.x_ref.to_numpy()
         out["wall_history"] = self.wall_history.to_numpy()
         out["steps"] = np.int64(self.steps)
@@ -152,3 +165,8 @@ class Engine:
         self.steps = int(st["steps"])
         self._last_rebuild = int(st["last_rebuild"])
         self.time = self.steps * self.dt
+        self.nlist.bin(self.nlist.x_ref)  # the cells (and slabs) of the last rebuild
+        if bool(st.get("contact_half_list", False)) != self.nlist.half:
+            # saved with the other force scheme: re-list the pairs, carrying their history
+            self.nlist.rebuild(self.state.x, self.state.radius)
+            self._last_rebuild = self.steps

@@ -1,9 +1,15 @@
 """Force and torque on every particle: contacts with particles and walls, plus gravity.
 
-Each particle gathers the forces of its own contact slots in slot order (no atomics), so
-the sums are deterministic on any thread count. A pair is always evaluated in canonical
-orientation (lower id first), so both partners compute bit-identical forces and histories:
-F_ij = −F_ji exactly (Newton's third law to the last bit).
+A pair is always evaluated in canonical orientation (lower id first), so its force and
+history do not depend on which partner evaluates it: F_ij = −F_ji exactly. Two schemes,
+both deterministic on any thread count (no float atomics):
+
+- full list (GPU): each particle gathers the forces of its own slots in slot order; every
+  pair is evaluated twice, once by each partner.
+- half list (CPU): each pair is evaluated once, by its owner, which adds the force to itself
+  and to the partner. The owners of slab s only write particles of slabs s and s + 1
+  (neighbors.py), so all even slabs run in parallel, then all odd slabs; each slab walks its
+  particles in (cell, id) order, so every particle's sum has a fixed order.
 """
 
 
@@ -12,6 +18,8 @@ import taichi as ti
 from .contact_law import contact_force, vec3
 from .domain import min_image
 from .walls import wall_contact, wall_motion
+
+CPU_BLOCK = 512  # iterations per task of a parallel loop on Taichi 1.7's CPU backend
 
 
 @ti.data_oriented
@@ -22,55 +30,143 @@ class ForceField:
         self.period = nlist.period
         self.pp_friction = pp_friction  # struct field: mu_s, mu_r of particle-particle contacts
         self.wall_history = wall_history  # ξ per particle and wall
+        self.gravity = ti.Vector.field(3, ti.f64, ())  # [m/s^2]
         self.wall_dz = ti.field(ti.f64, max(1, n_walls))  # this step's wall offsets along z
         self.wall_vel = ti.Vector.field(3, ti.f64, max(1, n_walls))  # and velocities
 
-    @ti.kernel
-    def compute(self, gravity: vec3, dt: ti.f64, time: ti.f64):
-        x, v, w, f, t = ti.static(self.state.x, self.state.v, self.state.w, self.state.f, self.state.t)
-        radius, mass, inertia = ti.static(self.state.radius, self.state.mass, self.state.inertia)
-        count, partner, history = ti.static(self.nlist.count, self.nlist.partner, self.nlist.history)
-        for k in ti.static(range(self.n_walls)):  # once per step, before the particle loop
+    def compute(self, dt: float, time: float) -> None:
+        """Forces and torques of the current positions at ``time`` (dt: history increment)."""
+        if self.nlist.half:
+            self._compute_half(dt, time)
+        else:
+            self._compute_full(dt, time)
+
+    # -- one particle, one contact ----------------------------------------------------------
+    @ti.func
+    def _body(self, i, dt):
+        """Gravity and the walls' contacts on particle i: (force, torque)."""
+        x, v, w = ti.static(self.state.x, self.state.v, self.state.w)
+        ri, inertia = self.state.radius[i], self.state.inertia[i]
+        force = self.state.mass[i] * self.gravity[None]
+        torque = vec3(0.0)
+        for k in ti.static(range(self.n_walls)):
+            delta, en, vw = wall_contact(self.walls[k], x[i], ri, self.wall_dz[k], self.wall_vel[k])
+            if delta > 0.0:
+                vc = vw - v[i] - w[i].cross(ri * en)
+                fn, ft, mr, xi = contact_force(
+                    en, delta, vc, w[i], ri, inertia, self.wall_history[i, k],
+                    self.walls[k].mu_s, self.walls[k].mu_r, self.law[None], dt)
+                self.wall_history[i, k] = xi
+                force += fn + ft
+                torque += (ri * en).cross(ft) + mr
+            else:
+                self.wall_history[i, k] = vec3(0.0)
+        return force, torque
+
+    @ti.func
+    def _pair(self, i, s, dt):
+        """Contact of particle i's slot s (PHYSICS.md §2): updates its history and returns
+        (partner j, force on i, torque on i, torque on j); the force on j is minus that on i."""
+        x, v, w = ti.static(self.state.x, self.state.v, self.state.w)
+        radius, inertia = ti.static(self.state.radius, self.state.inertia)
+        history = ti.static(self.nlist.history)
+        j = self.nlist.partner[i, s]
+        a, b = ti.min(i, j), ti.max(i, j)
+        sign = 1.0 if i == a else -1.0
+        d = min_image(x[b] - x[a], self.period)
+        ra, rb = radius[a], radius[b]
+        d2 = d.norm_sqr()
+        f_i, t_i, t_j = vec3(0.0), vec3(0.0), vec3(0.0)
+        if d2 < (ra + rb) * (ra + rb):  # in contact: only then the square root
+            dist = ti.sqrt(d2)
+            delta = ra + rb - dist
+            en = d / dist  # from a to b
+            r_eff = ra * rb / (ra + rb)
+            i_eff = inertia[a] * inertia[b] / (inertia[a] + inertia[b])
+            vc = v[b] - v[a] + w[b].cross(-rb * en) - w[a].cross(ra * en)
+            fn, ft, mr, xi = contact_force(
+                en, delta, vc, w[a] - w[b], r_eff, i_eff, history[i, s],
+                self.pp_friction[None].mu_s, self.pp_friction[None].mu_r, self.law[None], dt)
+            history[i, s] = xi
+            f_i = sign * (fn + ft)
+            # lever arm of particle p toward the contact point: R_p (sign_p en) × (sign_p ft)
+            t_i = (radius[i] * en).cross(ft) + sign * mr
+            t_j = (radius[j] * en).cross(ft) - sign * mr
+        elif history[i, s].norm_sqr() > 0.0:  # contact open: history deleted (written only
+            history[i, s] = vec3(0.0)         # when set, sparing the memory traffic)
+        return j, f_i, t_i, t_j
+
+    @ti.func
+    def _walls_motion(self, time):
+        for k in ti.static(range(self.n_walls)):  # once per step, before the particle loops
             self.wall_dz[k], self.wall_vel[k] = wall_motion(self.walls[k], time)
+
+    # -- full list: gather ------------------------------------------------------------------
+    @ti.kernel
+    def _compute_full(self, dt: ti.f64, time: ti.f64):
+        self._walls_motion(time)
         ti.loop_config(serialize=self.state.serial)
         for i in range(self.state.n):
-            ri = radius[i]
-            force = mass[i] * gravity
-            torque = vec3(0.0)
-            for s in range(count[i]):
-                j = partner[i, s]
-                a, b = ti.min(i, j), ti.max(i, j)
-                sign = 1.0 if i == a else -1.0
-                d = min_image(x[b] - x[a], self.period)
-                ra, rb = radius[a], radius[b]
-                d2 = d.norm_sqr()
-                if d2 < (ra + rb) * (ra + rb):  # in contact: only then the square root
-                    dist = ti.sqrt(d2)
-                    delta = ra + rb - dist
-                    en = d / dist  # from a to b
-                    r_eff = ra * rb / (ra + rb)
-                    i_eff = inertia[a] * inertia[b] / (inertia[a] + inertia[b])
-                    vc = v[b] - v[a] + w[b].cross(-rb * en) - w[a].cross(ra * en)
-                    fn, ft, mr, xi = contact_force(
-                        en, delta, vc, w[a] - w[b], r_eff, i_eff, history[i, s],
-                        self.pp_friction[None].mu_s, self.pp_friction[None].mu_r, self.law[None], dt)
-                    history[i, s] = xi
-                    force += sign * (fn + ft)
-                    # lever arm R_i toward the contact point: R_i (sign en) × (sign ft)
-                    torque += (ri * en).cross(ft) + sign * mr
-                else:
-                    history[i, s] = vec3(0.0)  # contact open: history deleted
-            for k in ti.static(range(self.n_walls)):
-                delta, en, vw = wall_contact(self.walls[k], x[i], ri, self.wall_dz[k], self.wall_vel[k])
-                if delta > 0.0:
-                    vc = vw - v[i] - w[i].cross(ri * en)
-                    fn, ft, mr, xi = contact_force(
-                        en, delta, vc, w[i], ri, inertia[i], self.wall_history[i, k],
-                        self.walls[k].mu_s, self.walls[k].mu_r, self.law[None], dt)
-                    self.wall_history[i, k] = xi
-                    force += fn + ft
-                    torque += (ri * en).cross(ft) + mr
-                else:
-                    self.wall_history[i, k] = vec3(0.0)
-            f[i] = force
-            t[i] = torque
+            force, torque = self._body(i, dt)
+            for s in range(self.nlist.count[i]):
+                _, f_i, t_i, _ = self._pair(i, s, dt)
+                force += f_i
+                torque += t_i
+            self.state.f[i] = force
+            self.state.t[i] = torque
+
+    # -- half list: slabs -------------------------------------------------------------------
+    # Taichi 1.7's CPU backend hands a parallel loop to its threads in blocks of CPU_BLOCK
+    # iterations (loop_config's block_dim is ignored there), so each slab gets a block of its
+    # own and only the block's first iteration works.
+
+    @ti.func
+    def _slab_range(self, slab):
+        nl = self.nlist
+        return nl.cell_start[slab * nl.slab_cells], nl.cell_start[(slab + 1) * nl.slab_cells]
+
+    @ti.func
+    def _slab_pairs(self, slab, dt):
+        """Every pair owned by the particles of ``slab``, added to both partners."""
+        f, t = ti.static(self.state.f, self.state.t)
+        first, last = self._slab_range(slab)
+        for k in range(first, last):
+            i = self.nlist.cell_particles[k]
+            force, torque = vec3(0.0), vec3(0.0)
+            for s in range(self.nlist.count[i]):
+                j, f_i, t_i, t_j = self._pair(i, s, dt)
+                force += f_i
+                torque += t_i
+                f[j] = f[j] - f_i  # plain load and store: no other slab writes j now
+                t[j] = t[j] + t_j
+            f[i] = f[i] + force
+            t[i] = t[i] + torque
+
+    @ti.func
+    def _even_phase(self, dt):
+        """Even slab s: gravity and walls of slabs s and s + 1 (only s writes them in this
+        phase), then the pairs owned in s."""
+        ti.loop_config(serialize=self.state.serial)
+        for q in range((self.nlist.n_slabs + 1) // 2 * CPU_BLOCK):
+            if q % CPU_BLOCK == 0:
+                slab = 2 * (q // CPU_BLOCK)
+                first, _ = self._slab_range(slab)
+                _, last = self._slab_range(ti.min(slab + 1, self.nlist.n_slabs - 1))
+                for k in range(first, last):
+                    i = self.nlist.cell_particles[k]
+                    self.state.f[i], self.state.t[i] = self._body(i, dt)
+                self._slab_pairs(slab, dt)
+
+    @ti.func
+    def _odd_phase(self, dt):
+        """Odd slab s: the pairs owned in s."""
+        ti.loop_config(serialize=self.state.serial)
+        for q in range(self.nlist.n_slabs // 2 * CPU_BLOCK):
+            if q % CPU_BLOCK == 0:
+                self._slab_pairs(2 * (q // CPU_BLOCK) + 1, dt)
+
+    @ti.kernel
+    def _compute_half(self, dt: ti.f64, time: ti.f64):
+        self._walls_motion(time)
+        self._even_phase(dt)
+        self._odd_phase(dt)

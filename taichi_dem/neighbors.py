@@ -1,11 +1,22 @@
 """Cell-list neighbour search with a Verlet skin and per-particle contact slots.
 
-Each particle owns ``capacity`` slots: the ids of all partners within R_i + R_j + skin
-(a full, symmetric list), sorted by partner id, and the tangential history ξ of each pair.
-On every rebuild the history is carried to the new list by matching partner ids (a merge
-of two sorted lists), so it survives any number of rebuilds. A particle with more
-candidates than slots raises ``ContactOverflowError`` — nothing is dropped silently.
-Binning is a counting sort (no per-cell capacity, so cells cannot overflow).
+Each particle owns ``capacity`` slots: ids of partners within R_i + R_j + skin, sorted by
+partner id, and the tangential history ξ of each pair (always in the pair's canonical
+orientation, lower id first). Two layouts:
+
+- ``half=False`` (full list): every pair sits in both partners' slots; each particle gathers
+  its own forces (no scatter), which suits the GPU.
+- ``half=True`` (half list): each pair sits once, with its *owner*, the partner in the lower
+  slab, or the lower id within a slab. Slabs are the layers of cells along the slab axis
+  (the longest non-periodic axis, the slowest-varying cell index), so the partner of a pair
+  owned in slab s lies in slab s or s + 1: the forces of alternate slabs can be scattered
+  in parallel without atomics (see forces.py), each pair evaluated once.
+
+On every rebuild the history is carried to the new list by matching partner ids (in the
+owner's old slots, and in the partner's when ownership moved), so it survives any number of
+rebuilds. A particle with more candidates than slots raises ``ContactOverflowError`` —
+nothing is dropped silently. Binning is a counting sort (no per-cell capacity, so cells
+cannot overflow), each cell's particles sorted by id so that the order is reproducible.
 """
 
 
@@ -30,7 +41,8 @@ class DomainError(RuntimeError):
 class NeighborList:
     MAX_CELLS = 50_000_000
 
-    def __init__(self, n: int, capacity: int, domain, cell_size: float, skin: float, serial: bool = False):
+    def __init__(self, n: int, capacity: int, domain, cell_size: float, skin: float, serial: bool = False,
+                 half: bool = False):
         self.n, self.capacity, self.skin, self.serial = n, capacity, skin, serial
         self.domain = domain
         self.lo = np.asarray(domain.lo, dtype=np.float64)
@@ -48,6 +60,15 @@ class NeighborList:
         # periodic axes: cells tile the period exactly (each at least cell_size wide)
         self.h = tuple(extent[k] / dims[k] if domain.periodic[k] else cell_size for k in range(3))
         self.period = domain.period
+        open_axes = [k for k in range(3) if not domain.periodic[k]]
+        if half and not open_axes:
+            raise ValueError("a half neighbour list needs one non-periodic axis for its slabs")
+        # slab axis: the longest non-periodic axis; cell index = (c[a2] n1 + c[a1]) n0 + c[a0]
+        slab = max(open_axes, key=lambda k: dims[k]) if open_axes else 2
+        self.axes = tuple(k for k in range(3) if k != slab) + (slab,)
+        self.half = half
+        self.n_slabs = dims[slab]
+        self.slab_cells = dims[self.axes[0]] * dims[self.axes[1]]
         ncell = self.dims[0] * self.dims[1] * self.dims[2]
         if ncell > self.MAX_CELLS:
             raise ValueError(f"neighbour grid of {self.dims} cells is too large: shrink the domain")
@@ -68,6 +89,20 @@ class NeighborList:
         self.rebuilds = 0
 
     # -- binning -----------------------------------------------------------------
+    @ti.func
+    def linear(self, c):
+        a0, a1, a2 = ti.static(self.axes)
+        return (c[a2] * self.dims[a1] + c[a1]) * self.dims[a0] + c[a0]
+
+    @ti.func
+    def coords(self, lin):
+        a0, a1, a2 = ti.static(self.axes)
+        c = ti.Vector([0, 0, 0])
+        c[a0] = lin % self.dims[a0]
+        c[a1] = (lin // self.dims[a0]) % self.dims[a1]
+        c[a2] = lin // (self.dims[a0] * self.dims[a1])
+        return c
+
     @ti.kernel
     def _bin(self, x: ti.template()):
         lo = vec3(self.lo[0], self.lo[1], self.lo[2])
@@ -85,7 +120,7 @@ class NeighborList:
             if not (0 <= c[0] < nx and 0 <= c[1] < ny and 0 <= c[2] < nz):
                 self.outside[None] = i + 1
                 c = ti.max(ti.min(c, ti.Vector([nx - 1, ny - 1, nz - 1])), 0)
-            lin = (c[2] * ny + c[1]) * nx + c[0]
+            lin = self.linear(c)
             self.cell_of[i] = lin
             ti.atomic_add(self.cell_count[lin], 1)
 
@@ -104,6 +139,30 @@ class NeighborList:
             lin = self.cell_of[i]
             k = ti.atomic_add(self.cell_count[lin], 1)
             self.cell_particles[self.cell_start[lin] + k] = i
+        for c in range(self.cell_count.shape[0]):  # each cell's particles by id (insertion sort)
+            for a in range(self.cell_start[c] + 1, self.cell_start[c + 1]):
+                key = self.cell_particles[a]
+                b = a - 1
+                while b >= self.cell_start[c] and self.cell_particles[b] > key:
+                    self.cell_particles[b + 1] = self.cell_particles[b]
+                    b -= 1
+                self.cell_particles[b + 1] = key
+
+    def bin(self, x) -> None:
+        """Sort the particles into cells (counting sort), raising if one is outside or NaN."""
+        self._bin(x)
+        bad = int(self.nonfinite[None])
+        if bad:
+            raise DomainError(f"particle {bad - 1} has a non-finite position (NaN or inf): the run diverged")
+        out = int(self.outside[None])
+        if out:
+            p = x[out - 1]
+            raise DomainError(
+                f"particle {out - 1} at ({p[0]:.6g}, {p[1]:.6g}, {p[2]:.6g}) m left the domain "
+                f"[{list(self.domain.lo)}, {list(self.domain.hi)}]"
+            )
+        self._scan()
+        self._fill()
 
     # -- list building and history carry ----------------------------------------------
     @ti.kernel
@@ -114,6 +173,17 @@ class NeighborList:
         for i in range(self.n):
             self.old_count[i] = self.count[i]
 
+    @ti.func
+    def owns(self, i, j) -> bool:
+        """Whether pair (i, j) sits in i's slots: always for a full list; for a half list, when
+        i's slab is below j's, or the slab is the same and i < j."""
+        keep = i != j
+        if ti.static(self.half):
+            si = self.cell_of[i] // self.slab_cells
+            sj = self.cell_of[j] // self.slab_cells
+            keep = si < sj or (si == sj and i < j)
+        return keep
+
     @ti.kernel
     def _build(self, x: ti.template(), radius: ti.template(), skin: ti.f64):
         nx, ny, nz = ti.static(self.dims)
@@ -121,14 +191,11 @@ class NeighborList:
         self.max_candidates[None] = 0
         ti.loop_config(serialize=self.serial)
         for i in range(self.n):
-            lin = self.cell_of[i]
-            cx = lin % nx
-            cy = (lin // nx) % ny
-            cz = lin // (nx * ny)
+            c = self.coords(self.cell_of[i])
             found = 0
             px, py, pz = ti.static(self.domain.periodic)
             for dz, dy, dx in ti.static(ti.ndrange((-1, 2), (-1, 2), (-1, 2))):
-                ox, oy, oz = cx + dx, cy + dy, cz + dz
+                ox, oy, oz = c[0] + dx, c[1] + dy, c[2] + dz
                 if ti.static(px):
                     ox = (ox + nx) % nx
                 if ti.static(py):
@@ -136,10 +203,10 @@ class NeighborList:
                 if ti.static(pz):
                     oz = (oz + nz) % nz
                 if 0 <= ox < nx and 0 <= oy < ny and 0 <= oz < nz:
-                    nc = (oz * ny + oy) * nx + ox
+                    nc = self.linear(ti.Vector([ox, oy, oz]))
                     for k in range(self.cell_start[nc], self.cell_start[nc + 1]):
                         j = self.cell_particles[k]
-                        if j != i:
+                        if self.owns(i, j):
                             if min_image(x[j] - x[i], self.period).norm() < radius[i] + radius[j] + skin:
                                 if found < cap:
                                     self.partner[i, found] = j
@@ -164,25 +231,17 @@ class NeighborList:
                 xi = vec3(0.0)
                 if p < n_old and self.old_partner[i, p] == j:
                     xi = self.old_history[i, p]
+                elif ti.static(self.half):  # ownership moved: the pair was in j's slots
+                    for q in range(self.old_count[j]):
+                        if self.old_partner[j, q] == i:
+                            xi = self.old_history[j, q]
                 self.history[i, s] = xi
             self.count[i] = m
             self.x_ref[i] = x[i]
 
     def rebuild(self, x, radius) -> None:
         """Rebuild the lists from positions ``x``; raise on overflow or a particle outside."""
-        self._bin(x)
-        bad = int(self.nonfinite[None])
-        if bad:
-            raise DomainError(f"particle {bad - 1} has a non-finite position (NaN or inf): the run diverged")
-        out = int(self.outside[None])
-        if out:
-            p = x[out - 1]
-            raise DomainError(
-                f"particle {out - 1} at ({p[0]:.6g}, {p[1]:.6g}, {p[2]:.6g}) m left the domain "
-                f"[{list(self.domain.lo)}, {list(self.domain.hi)}]"
-            )
-        self._scan()
-        self._fill()
+        self.bin(x)
         self._save_old()
         self._build(x, radius, self.skin)
         self.rebuilds += 1

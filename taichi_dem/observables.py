@@ -65,7 +65,7 @@ class Observer:
             touching = 0
             for s in range(count[i]):
                 j = partner[i, s]
-                if j > i and min_image(x[j] - p, nl.period).norm() < radius[i] + radius[j]:
+                if (ti.static(nl.half) or j > i) and min_image(x[j] - p, nl.period).norm() < radius[i] + radius[j]:
                     touching += 1
             ti.atomic_add(self.sums[1], ti.cast(touching, ti.f64))
             r = ti.sqrt(p[0] * p[0] + p[1] * p[1])
