@@ -19,21 +19,24 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def bed_positions(n, spec):
-    """FCC bed of n spheres in a 47 d square box (about the paper's silo cross-section)."""
+BOX_SIDE_D = 47  # box side in diameters, about the paper's silo cross-section
+
+
+def bed_positions(n, spec, side_d=BOX_SIDE_D):
+    """FCC bed of n spheres in a square box ``side_d`` diameters wide."""
     from taichi_dem.packing import fcc_block
 
     d = spec.particles.diameter
-    side = 47 * d
+    side = side_d * d
     return fcc_block(n, d, (0.0, 0.0), (side, side), 0.0, spacing=1.0, jitter=0.01, seed=spec.numerics.seed), side
 
 
-def build_bed(n, spec, consts):
+def build_bed(n, spec, consts, side_d=BOX_SIDE_D):
     from taichi_dem.engine import Engine
     from taichi_dem.walls import PlaneWall
 
     d = spec.particles.diameter
-    x, side = bed_positions(n, spec)
+    x, side = bed_positions(n, spec, side_d)
     top = x[:, 2].max() + 2 * d
     mu_s, mu_r = consts.mu_s_pw, consts.mu_r_pw
     walls = [PlaneWall((0, 0, 0), (0, 0, 1), mu_s, mu_r),
@@ -43,6 +46,16 @@ def build_bed(n, spec, consts):
                  skin=spec.numerics.skin_fraction * d, capacity=spec.numerics.contact_capacity)
     eng.set_state(x, consts=consts)
     return eng
+
+
+def contacts_per_particle(eng):
+    """Touching pairs per particle (each pair once)."""
+    st = eng.get_state()
+    x, r, count, partner = st["x"], st["radius"], st["contact_count"], st["contact_partner"]
+    i = np.repeat(np.arange(len(x)), count)
+    j = np.concatenate([partner[k, :m] for k, m in enumerate(count)])
+    touching = np.linalg.norm(x[j] - x[i], axis=1) < r[i] + r[j]
+    return float(touching.sum() / len(x) / (1 if eng.nlist.half else 2))
 
 
 def main(argv=None):

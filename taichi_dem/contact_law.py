@@ -24,12 +24,13 @@ LawParams = ti.types.struct(
 def tangent_history(xi: vec3, en: vec3) -> vec3:
     """ξ re-projected onto the current tangent plane, its magnitude kept (frame rotation,
     as LAMMPS/LIGGGHTS 'tangential history' do)."""
-    mag = xi.norm()
-    proj = xi - xi.dot(en) * en
-    pmag = proj.norm()
     out = vec3(0.0)
-    if pmag > 0.0:
-        out = proj * (mag / pmag)
+    mag2 = xi.norm_sqr()
+    if mag2 > 0.0:
+        proj = xi - xi.dot(en) * en
+        pmag2 = proj.norm_sqr()
+        if pmag2 > 0.0:
+            out = proj * ti.sqrt(mag2 / pmag2)
     return out
 
 
@@ -55,10 +56,10 @@ def contact_force(en: vec3, delta: ti.f64, vc: vec3, w_rel: vec3, r_eff: ti.f64,
     root = sqrt_r * sqrt_delta  # sqrt(R_eff delta)
     kt = law.kt * root
     ft = kt * xi_new + (law.a_t * root) * vt
-    ft_mag = ft.norm()
-    cap = mu_s * fn
-    if ft_mag > cap:
-        ft = ft * (cap / ft_mag)
+    ft2 = ft.norm_sqr()
+    cap = mu_s * fn  # >= 0
+    if ft2 > cap * cap:
+        ft = ft * (cap / ti.sqrt(ft2))
         xi_new = ft / kt  # slip: the stored spring matches the capped force
     # Eq. (6) rolling resistance, directional constant torque (model A), capped so that it
     # cannot reverse w_rel within one step (|M_r| <= I_eff |w_rel| / dt): this removes the

@@ -28,8 +28,11 @@ class Engine:
     and wherever no axis is open for slabs).
     """
 
+    # contact slots per particle when none are asked for: a half list holds each pair once
+    DEFAULT_CAPACITY = {True: 12, False: 16}
+
     def __init__(self, consts: Constants, n: int, domain, walls=(), *, skin: float,
-                 capacity: int, rebuild_every: int | None = None, half_list: bool | None = None):
+                 capacity: int | None = None, rebuild_every: int | None = None, half_list: bool | None = None):
         self.n = n
         self.skin = skin
         self.rebuild_every = rebuild_every
@@ -41,6 +44,7 @@ class Engine:
         self.domain = domain if isinstance(domain, Domain) else Domain(tuple(domain[0]), tuple(domain[1]))
         if half_list is None:
             half_list = backend.active_arch() == "cpu" and not all(self.domain.periodic)
+        capacity = capacity or self.DEFAULT_CAPACITY[half_list]
         self.nlist = NeighborList(n, capacity, self.domain, cell, skin, self.state.serial, half=half_list)
         self.n_walls = len(walls)
         self.walls = Wall.field(shape=max(1, self.n_walls))

@@ -109,7 +109,7 @@ class ForceField:
         for i in range(self.state.n):
             force, torque = self._body(i, dt)
             for s in range(self.nlist.count[i]):
-                _, f_i, t_i, _ = self._pair(i, s, dt)
+                _j, f_i, t_i, _t_j = self._pair(i, s, dt)
                 force += f_i
                 torque += t_i
             self.state.f[i] = force

@@ -231,7 +231,7 @@ class NeighborList:
                 xi = vec3(0.0)
                 if p < n_old and self.old_partner[i, p] == j:
                     xi = self.old_history[i, p]
-                elif ti.static(self.half):  # ownership moved: the pair was in j's slots
+                else:  # ownership moved (or the list was a half list): the pair was in j's slots
                     for q in range(self.old_count[j]):
                         if self.old_partner[j, q] == i:
                             xi = self.old_history[j, q]

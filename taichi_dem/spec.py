@@ -71,8 +71,10 @@ class Numerics(_Strict):
     skin_fraction: float = Field(
         default=0.1, gt=0, le=1.0, description="Verlet skin as a fraction of the diameter"
     )
-    contact_capacity: int = Field(
-        default=16, ge=4, le=128, description="neighbour/contact slots per particle (settled monodisperse beds use at most 12)"
+    contact_capacity: int | None = Field(
+        default=None, ge=4, le=128,
+        description="neighbour/contact slots per particle; default 12 for the CPU's half list (settled "
+                    "beds use at most 10) and 16 for the GPU's full list (at most 12)",
     )
     arch: Literal["cpu", "gpu", "auto"] = Field(default="cpu", description="Taichi backend")
     cpu_threads: int | None = Field(default=None, ge=1, description="CPU threads (None: all)")

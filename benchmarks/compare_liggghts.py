@@ -1,6 +1,6 @@
 """taichi_dem against LIGGGHTS 3.8 on the same settled dense bed, alternating, in one run.
 
-    python benchmarks/vs_liggghts.py [--n 20000] [--steps 1000] [--pairs 3] [--ranks 2]
+    python benchmarks/compare_liggghts.py [--n 20000] [--steps 1000] [--pairs 3] [--ranks 2]
 
 Both codes get the same FCC bed of paper particles (PHYSICS.md §5 material, dt =
 t_col/30) in a square box of plane walls (47 d wide), settle it for ``--settle`` steps,
@@ -63,7 +63,7 @@ run {steps}
 
 def write_liggghts_case(folder: Path, x, spec, consts, side, settle, steps):
     d = spec.particles.diameter
-    lines = ["LIGGGHTS data file written by taichi_dem benchmarks/vs_liggghts.py", "",
+    lines = ["LIGGGHTS data file written by taichi_dem benchmarks/compare_liggghts.py", "",
              f"{len(x)} atoms", "1 atom types", "",
              f"{-d} {side + d} xlo xhi", f"{-d} {side + d} ylo yhi", f"{-d} {x[:, 2].max() + 4 * d} zlo zhi",
              "", "Atoms", ""]
