@@ -37,16 +37,19 @@ def one(n, steps, bed):
     side_d = BOX_SIDE_D * (n / 20000) ** 0.5 if bed == "layer" else BOX_SIDE_D
     eng = build_bed(n, spec, consts, side_d)
     eng.step(500)
+    r0 = eng.nlist.rebuilds
     t0 = time.perf_counter()
     eng.step(steps)
     rate = n * steps / (time.perf_counter() - t0)
+    rebuilds = eng.nlist.rebuilds - r0
     fields = eng.field_bytes()
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     return {"n": n, "particle_steps_per_s": rate, "ns_per_particle_step": 1e9 / rate,
             "field_bytes_per_particle": sum(fields.values()) / n,
             "field_bytes_by_owner_per_particle": {k: v / n for k, v in fields.items()},
             "peak_rss_bytes_per_particle": peak / n, "neighbours_per_particle": float(eng.nlist.count.to_numpy().mean()),
-            "contacts_per_particle": contacts_per_particle(eng), "bed": bed, "box_side_d": side_d}
+            "contacts_per_particle": contacts_per_particle(eng), "bed": bed, "box_side_d": side_d,
+            "rebuilds": rebuilds, "slab_axis": "xyz"[eng.nlist.axes[2]], "slabs": eng.nlist.n_slabs}
 
 
 def main(argv=None):
@@ -68,7 +71,7 @@ def main(argv=None):
         r = rows[-1]
         print(f"{n:>8} {r['particle_steps_per_s'] / 1e6:8.2f} M p-steps/s {r['ns_per_particle_step']:7.1f} ns "
               f"{r['field_bytes_per_particle']:7.0f} B fields {r['peak_rss_bytes_per_particle']:7.0f} B RSS "
-              f"{r['contacts_per_particle']:5.2f} contacts/particle", file=sys.stderr)
+              f"{r['contacts_per_particle']:5.2f} contacts/particle {r['rebuilds']:4d} rebuilds", file=sys.stderr)
     base = rows[0]["ns_per_particle_step"]
     for r in rows:
         r["cost_relative_to_smallest"] = r["ns_per_particle_step"] / base

@@ -12,6 +12,7 @@ from .contact_law import LawParams, vec3
 from .forces import ForceField
 from .integrator import VelocityVerlet
 from .neighbors import NeighborList
+from .reorder import MemoryOrder
 from .state import ParticleState
 from .walls import Wall
 
@@ -54,6 +55,9 @@ class Engine:
         self.forces = ForceField(self.state, self.nlist, self.walls, self.n_walls, self.law,
                                  self.pp_friction, self.wall_history)
         self.integrator = VelocityVerlet(self.state, self.nlist.x_ref, self.domain)
+        # spatial sorting at each rebuild; a system small enough to run serially needs none
+        self.memory_order = None if self.state.serial else MemoryOrder(self.state, self.nlist,
+                                                                        self.wall_history, self.n_walls)
         self.set_constants(consts)
         for k, w in enumerate(walls):
             self.set_wall(k, w)
@@ -81,15 +85,24 @@ class Engine:
             radius = np.full(n, consts.radius) if radius is None else radius
             mass = np.full(n, consts.mass) if mass is None else mass
             inertia = np.full(n, consts.inertia) if inertia is None else inertia
+        self.state.reset_order()
         self.state.set(x=self.domain.wrap(x), v=zeros if v is None else v, w=zeros if w is None else w,
                        f=zeros, t=zeros, radius=radius, mass=mass, inertia=inertia)
         self.nlist.clear_history()
         self.wall_history.fill(0.0)
         self.time = 0.0
         self.steps = 0
-        self.nlist.rebuild(self.state.x, self.state.radius)
+        self.rebuild()
         self._last_rebuild = 0
         self.refresh_forces()
+
+    def rebuild(self) -> None:
+        """Rebuild the neighbour list, moving the particles into cell order in memory."""
+        self.nlist.rebuild(self.state.x, self.state.radius, reorder=self._reorder if self.memory_order else None)
+
+    def _reorder(self) -> None:
+        self.memory_order.apply()
+        self.state.sync_order()
 
     def refresh_forces(self) -> None:
         """Evaluate the forces of the current state (after changing walls or constants)."""
@@ -114,7 +127,7 @@ class Engine:
             else:
                 due = moved > 0.5 * self.skin
             if due:
-                self.nlist.rebuild(self.state.x, self.state.radius)
+                self.rebuild()
                 self._last_rebuild = self.steps
             self.time = self.steps * dt
             self.forces.compute(dt, self.time)
@@ -145,32 +158,52 @@ class Engine:
     # -- read-out and restart ---------------------------------------------------------
     def get_state(self) -> dict[str, np.ndarray]:
         """Everything needed to continue bit for bit: particle state, forces, contact slots
-        and their history, wall history, rebuild reference positions, step count."""
-        out = self.state.get()
-        out.update({f"contact_{k}": v for k, v in self.nlist.export().items()})
+        (partners as particle ids, each pair's history oriented lower id first), wall history, rebuild reference
+        positions, step count; every per-particle array in particle-id order, and the
+        memory order of the particles."""
+        st, to_ids = self.state, self.state.to_ids
+        out = st.get()
+        slots = self.nlist.export()
+        out["contact_count"] = to_ids(slots["count"])
+        out["contact_partner"] = to_ids(st.order[slots["partner"]])
+        out["contact_history"] = to_ids(self._orient(slots["history"], slots["partner"]))
         out["contact_half_list"] = np.bool_(self.nlist.half)
-        out["x_ref"] = self.nlist.x_ref.to_numpy()
-        out["wall_history"] = self.wall_history.to_numpy()
+        out["x_ref"] = to_ids(self.nlist.x_ref.to_numpy())
+        out["wall_history"] = to_ids(self.wall_history.to_numpy())
+        out["memory_order"] = st.order.copy()
         out["steps"] = np.int64(self.steps)
         out["last_rebuild"] = np.int64(self._last_rebuild)
         out["dt"] = np.float64(self.dt)
         return out
 
+    def _orient(self, history: np.ndarray, partner: np.ndarray) -> np.ndarray:
+        """Slot histories (memory order) turned between the kernels' orientation of a pair,
+        lower memory slot first, and the saved one, lower particle id first (its own inverse)."""
+        ids = self.state.order
+        rows = np.arange(self.n)[:, None]
+        flip = (rows < partner) != (ids[:, None] < ids[partner])
+        return np.where(flip[..., None], -history, history)
+
     def restore(self, st: dict) -> None:
         """Load a ``get_state`` dict exactly (no rebuild, no force evaluation)."""
         if st["x"].shape[0] != self.n:
             raise ValueError(f"state holds {st['x'].shape[0]} particles, engine has {self.n}")
+        order = st.get("memory_order")
+        self.state.reset_order(order)
+        order = self.state.order
+        where = self.state.where.to_numpy()
         self.state.set(**{k: st[k] for k in self.state.VECTORS + self.state.SCALARS})
-        self.nlist.count.from_numpy(st["contact_count"])
-        self.nlist.partner.from_numpy(st["contact_partner"])
-        self.nlist.history.from_numpy(st["contact_history"])
-        self.nlist.x_ref.from_numpy(st["x_ref"])
-        self.wall_history.from_numpy(st["wall_history"])
+        self.nlist.count.from_numpy(np.ascontiguousarray(st["contact_count"][order]))
+        self.nlist.partner.from_numpy(np.ascontiguousarray(where[st["contact_partner"][order]]))
+        partner = where[st["contact_partner"][order]]
+        self.nlist.history.from_numpy(np.ascontiguousarray(self._orient(st["contact_history"][order], partner)))
+        self.nlist.x_ref.from_numpy(np.ascontiguousarray(st["x_ref"][order]))
+        self.wall_history.from_numpy(np.ascontiguousarray(st["wall_history"][order]))
         self.steps = int(st["steps"])
         self._last_rebuild = int(st["last_rebuild"])
         self.time = self.steps * self.dt
         self.nlist.bin(self.nlist.x_ref)  # the cells (and slabs) of the last rebuild
         if bool(st.get("contact_half_list", False)) != self.nlist.half:
             # saved with the other force scheme: re-list the pairs, carrying their history
-            self.nlist.rebuild(self.state.x, self.state.radius)
+            self.rebuild()
             self._last_rebuild = self.steps

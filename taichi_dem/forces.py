@@ -1,6 +1,6 @@
 """Force and torque on every particle: contacts with particles and walls, plus gravity.
 
-A pair is always evaluated in canonical orientation (lower id first), so its force and
+A pair is always evaluated in canonical orientation (lower memory slot first), so its force and
 history do not depend on which partner evaluates it: F_ij = −F_ji exactly. Two schemes,
 both deterministic on any thread count (no float atomics):
 

@@ -1,22 +1,22 @@
 """Cell-list neighbour search with a Verlet skin and per-particle contact slots.
 
-Each particle owns ``capacity`` slots: ids of partners within R_i + R_j + skin, sorted by
-partner id, and the tangential history ξ of each pair (always in the pair's canonical
-orientation, lower id first). Two layouts:
+Each particle owns ``capacity`` slots: the memory slots of its partners within
+R_i + R_j + skin, sorted, and the tangential history ξ of each pair (always in the pair's
+canonical orientation, lower slot first). Two layouts:
 
 - ``half=False`` (full list): every pair sits in both partners' slots; each particle gathers
   its own forces (no scatter), which suits the GPU.
 - ``half=True`` (half list): each pair sits once, with its *owner*, the partner in the lower
-  slab, or the lower id within a slab. Slabs are the layers of cells along the slab axis
+  slab, or the lower memory slot within a slab. Slabs are the layers of cells along the slab axis
   (the longest non-periodic axis, the slowest-varying cell index), so the partner of a pair
   owned in slab s lies in slab s or s + 1: the forces of alternate slabs can be scattered
   in parallel without atomics (see forces.py), each pair evaluated once.
 
-On every rebuild the history is carried to the new list by matching partner ids (in the
+On every rebuild the history is carried to the new list by matching partners (in the
 owner's old slots, and in the partner's when ownership moved), so it survives any number of
 rebuilds. A particle with more candidates than slots raises ``ContactOverflowError`` —
 nothing is dropped silently. Binning is a counting sort (no per-cell capacity, so cells
-cannot overflow), each cell's particles sorted by id so that the order is reproducible.
+cannot overflow), each cell's particles sorted by slot so that the order is reproducible.
 """
 
 
@@ -239,10 +239,16 @@ class NeighborList:
             self.count[i] = m
             self.x_ref[i] = x[i]
 
-    def rebuild(self, x, radius) -> None:
-        """Rebuild the lists from positions ``x``; raise on overflow or a particle outside."""
+    def rebuild(self, x, radius, reorder=None) -> None:
+        """Rebuild the lists from positions ``x``; raise on overflow or a particle outside.
+        ``reorder``, if given, moves the particles into cell order and fills the previous-slot
+        buffers itself (reorder.py); the cells are then binned again."""
         self.bin(x)
-        self._save_old()
+        if reorder is None:
+            self._save_old()
+        else:
+            reorder()
+            self.bin(x)
         self._build(x, radius, self.skin)
         self.rebuilds += 1
         found = int(self.max_candidates[None])

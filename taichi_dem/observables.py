@@ -89,7 +89,7 @@ class Observer:
     def _gather_tracers(self):
         x, v = ti.static(self.engine.state.x, self.engine.state.v)
         for k in self.tracer_ids:
-            i = self.tracer_ids[k]
+            i = self.engine.state.where[self.tracer_ids[k]]
             self.tracer_xv[k] = ti.Vector([x[i][0], x[i][1], x[i][2], v[i][0], v[i][1], v[i][2]])
 
     def tracers(self) -> np.ndarray:

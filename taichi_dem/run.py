@@ -145,7 +145,7 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
             files["tracers"].write_static(tracer=np.arange(len(tracer_ids)), tracer_id=tracer_ids,
                                           tracer_z0=start["x"][tracer_ids, 2])
             files["profiles"].write_static(r2=observer.r2_centres)
-            files["snapshots"].write_static(particle=np.arange(engine.n), radius=engine.state.radius.to_numpy())
+            files["snapshots"].write_static(particle=np.arange(engine.n), radius=engine.state.get()["radius"])
         else:  # drop whatever was written after the checkpoint
             files["timeseries"].truncate(k0 + 1)
             files["tracers"].truncate(k0 + 1)
