@@ -33,6 +33,8 @@ class ForceField:
         self.gravity = ti.Vector.field(3, ti.f64, ())  # [m/s^2]
         self.wall_dz = ti.field(ti.f64, max(1, n_walls))  # this step's wall offsets along z
         self.wall_vel = ti.Vector.field(3, ti.f64, max(1, n_walls))  # and velocities
+        cfg = ti.lang.impl.current_cfg()
+        self.threads = max(1, cfg.cpu_max_num_threads) if cfg.arch == ti.x64 else 1
 
     def compute(self, dt: float, time: float) -> None:
         """Forces and torques of the current positions at ``time`` (dt: history increment)."""
@@ -116,9 +118,24 @@ class ForceField:
             self.state.t[i] = torque
 
     # -- half list: slabs -------------------------------------------------------------------
-    # Taichi 1.7's CPU backend hands a parallel loop to its threads in blocks of CPU_BLOCK
-    # iterations (loop_config's block_dim is ignored there), so each slab gets a block of its
-    # own and only the block's first iteration works.
+    # Taichi 1.7's CPU backend cuts a parallel loop into blocks of CPU_BLOCK iterations
+    # (loop_config's block_dim is ignored there) and gives each thread one contiguous run of
+    # blocks, without load balancing. So each slab gets a block of its own (only the block's
+    # first iteration works), and the slabs are dealt to the threads' runs in turn: thread c
+    # does slabs c, c + T, c + 2T, ... of the phase, and a bed that fills only the lower slabs
+    # still keeps every thread busy. Which thread does a slab does not change the result.
+
+    @ti.func
+    def _phase_slab(self, q, count: ti.template()):
+        """The slab index within a phase of ``count`` slabs for loop iteration q (or -1)."""
+        per = ti.static(max(1, -(-count // self.threads)))  # slabs per thread
+        k = -1
+        if q % CPU_BLOCK == 0:
+            task = q // CPU_BLOCK
+            k = (task % per) * self.threads + task // per
+            if k >= count:
+                k = -1
+        return k
 
     @ti.func
     def _slab_range(self, slab):
@@ -146,24 +163,28 @@ class ForceField:
     def _even_phase(self, dt):
         """Even slab s: gravity and walls of slabs s and s + 1 (only s writes them in this
         phase), then the pairs owned in s."""
+        count = ti.static((self.nlist.n_slabs + 1) // 2)
         ti.loop_config(serialize=self.state.serial)
-        for q in range((self.nlist.n_slabs + 1) // 2 * CPU_BLOCK):
-            if q % CPU_BLOCK == 0:
-                slab = 2 * (q // CPU_BLOCK)
+        for q in range(-(-count // self.threads) * self.threads * CPU_BLOCK):
+            k = self._phase_slab(q, count)
+            if k >= 0:
+                slab = 2 * k
                 first, _ = self._slab_range(slab)
                 _, last = self._slab_range(ti.min(slab + 1, self.nlist.n_slabs - 1))
-                for k in range(first, last):
-                    i = self.nlist.cell_particles[k]
+                for m in range(first, last):
+                    i = self.nlist.cell_particles[m]
                     self.state.f[i], self.state.t[i] = self._body(i, dt)
                 self._slab_pairs(slab, dt)
 
     @ti.func
     def _odd_phase(self, dt):
         """Odd slab s: the pairs owned in s."""
+        count = ti.static(self.nlist.n_slabs // 2)
         ti.loop_config(serialize=self.state.serial)
-        for q in range(self.nlist.n_slabs // 2 * CPU_BLOCK):
-            if q % CPU_BLOCK == 0:
-                self._slab_pairs(2 * (q // CPU_BLOCK) + 1, dt)
+        for q in range(-(-count // self.threads) * self.threads * CPU_BLOCK):
+            k = self._phase_slab(q, count)
+            if k >= 0:
+                self._slab_pairs(2 * k + 1, dt)
 
     @ti.kernel
     def _compute_half(self, dt: ti.f64, time: ti.f64):
