@@ -34,7 +34,7 @@ class ForceField:
         self.wall_dz = ti.field(ti.f64, max(1, n_walls))  # this step's wall offsets along z
         self.wall_vel = ti.Vector.field(3, ti.f64, max(1, n_walls))  # and velocities
         cfg = ti.lang.impl.current_cfg()
-        self.threads = max(1, cfg.cpu_max_num_threads) if cfg.arch == ti.x64 else 1
+        self.threads = max(1, cfg.cpu_max_num_threads) if cfg.arch in (ti.x64, ti.arm64) else 1
 
     def compute(self, dt: float, time: float) -> None:
         """Forces and torques of the current positions at ``time`` (dt: history increment)."""
