@@ -19,7 +19,8 @@ def engines(c, dom, **kw):
 
 
 def pair_history(state):
-    """ξ of every listed pair (lower id, higher id), from a get_state dict."""
+    """ξ of every listed pair, keyed by particle ids (lower, higher), from a get_state dict
+    (which orients each pair's ξ lower id first)."""
     out = {}
     for i, m in enumerate(state["contact_count"]):
         for s in range(m):

@@ -7,16 +7,7 @@ from taichi_dem.engine import Engine
 
 from conftest import spec_with
 from test_engine_invariants import N, box_walls, dense_cluster
-
-
-def pair_history_by_id(state):
-    """ξ of every listed pair, keyed by particle ids (the saved orientation: lower id first)."""
-    out = {}
-    for p, m in enumerate(state["contact_count"]):
-        for s in range(m):
-            q = int(state["contact_partner"][p, s])
-            out[(min(p, q), max(p, q))] = state["contact_history"][p, s]
-    return out
+from test_half_list import pair_history
 
 
 def test_sorting_moves_every_particle_with_its_state():
@@ -38,7 +29,7 @@ def test_sorting_moves_every_particle_with_its_state():
     assert np.all(np.diff(cells) >= 0)  # memory in cell order
     for key in ("x", "v", "w", "f", "t", "radius", "mass", "inertia", "wall_history"):
         assert np.array_equal(sorted_again[key], saved[key]), key
-    before, after = pair_history_by_id(saved), pair_history_by_id(sorted_again)
+    before, after = pair_history(saved), pair_history(sorted_again)
     loaded = [p for p in before if np.any(before[p])]
     assert len(loaded) >= 10 and all(np.array_equal(after[p], before[p]) for p in loaded)
 
