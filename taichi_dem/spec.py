@@ -74,7 +74,7 @@ class Numerics(_Strict):
     contact_capacity: int | None = Field(
         default=None, ge=4, le=128,
         description="neighbour/contact slots per particle; default 12 for the CPU's half list (settled "
-                    "beds use at most 10) and 16 for the GPU's full list (at most 12)",
+                    "beds used at most 9) and 16 for the GPU's full list (at most 12)",
     )
     arch: Literal["cpu", "gpu", "auto"] = Field(default="cpu", description="Taichi backend")
     cpu_threads: int | None = Field(default=None, ge=1, description="CPU threads (None: all)")
