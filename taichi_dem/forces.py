@@ -9,7 +9,7 @@ both deterministic on any thread count (no float atomics):
 - half list (CPU): each pair is evaluated once, by its owner, which adds the force to itself
   and to the partner. The owners of slab s only write particles of slabs s and s + 1
   (neighbors.py), so all even slabs run in parallel, then all odd slabs; each slab walks its
-  particles in (cell, id) order, so every particle's sum has a fixed order.
+  particles in (cell, memory slot) order, so every particle's sum has a fixed order.
 """
 
 
