@@ -69,8 +69,7 @@ class Engine:
                               a_t=c.damping_tangential)
         self.pp_friction[None] = dict(mu_s=c.mu_s_pp, mu_r=c.mu_r_pp)
         self.dt = c.dt
-        self.gravity = np.array([0.0, 0.0, -c.gravity])
-        self.forces.gravity[None] = self.gravity
+        self.forces.gravity[None] = (0.0, 0.0, -c.gravity)
 
     def set_wall(self, k: int, wall) -> None:
         self.walls[k] = wall.as_struct()
@@ -194,8 +193,8 @@ class Engine:
         where = self.state.where.to_numpy()
         self.state.set(**{k: st[k] for k in self.state.VECTORS + self.state.SCALARS})
         self.nlist.count.from_numpy(np.ascontiguousarray(st["contact_count"][order]))
-        self.nlist.partner.from_numpy(np.ascontiguousarray(where[st["contact_partner"][order]]))
         partner = where[st["contact_partner"][order]]
+        self.nlist.partner.from_numpy(np.ascontiguousarray(partner))
         self.nlist.history.from_numpy(np.ascontiguousarray(self._orient(st["contact_history"][order], partner)))
         self.nlist.x_ref.from_numpy(np.ascontiguousarray(st["x_ref"][order]))
         self.wall_history.from_numpy(np.ascontiguousarray(st["wall_history"][order]))
