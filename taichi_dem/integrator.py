@@ -21,30 +21,25 @@ class VelocityVerlet:
         self.x_ref = x_ref  # positions at the last neighbour rebuild
         self.disp2 = ti.field(ti.f64, ())
 
-    @ti.func
-    def advance(self, i, dt, kicks):
-        """``kicks`` half kicks (1 or 2) and the drift of particle i; returns its squared
-        displacement since the last rebuild (a non-finite position counts as huge)."""
-        x, v, w, f, t = ti.static(self.state.x, self.state.v, self.state.w, self.state.f, self.state.t)
-        hv = (0.5 * dt / self.state.mass[i]) * f[i]
-        hw = (0.5 * dt / self.state.inertia[i]) * t[i]
-        for _ in range(kicks):
-            v[i] += hv
-            w[i] += hw
-        x[i] = wrap_position(x[i] + dt * v[i], self.lo, self.period)
-        r = min_image(x[i] - self.x_ref[i], self.period).norm_sqr()
-        if not (r <= 1e300):
-            r = 1e300
-        return r
-
     @ti.kernel
     def kicks_drift(self, dt: ti.f64, kicks: ti.i32) -> ti.f64:
         """``kicks`` half kicks (1 or 2), then the drift; returns the max displacement [m]
-        since the last rebuild."""
+        since the last rebuild (a non-finite position counts as huge)."""
+        x, v, w, f, t = ti.static(self.state.x, self.state.v, self.state.w, self.state.f, self.state.t)
+        mass, inertia, x_ref = ti.static(self.state.mass, self.state.inertia, self.x_ref)
         self.disp2[None] = 0.0
         ti.loop_config(serialize=self.state.serial)
         for i in range(self.state.n):
-            ti.atomic_max(self.disp2[None], self.advance(i, dt, kicks))
+            hv = (0.5 * dt / mass[i]) * f[i]
+            hw = (0.5 * dt / inertia[i]) * t[i]
+            for _ in range(kicks):
+                v[i] += hv
+                w[i] += hw
+            x[i] = wrap_position(x[i] + dt * v[i], self.lo, self.period)
+            r = min_image(x[i] - x_ref[i], self.period).norm_sqr()
+            if not (r <= 1e300):
+                r = 1e300
+            ti.atomic_max(self.disp2[None], r)
         return ti.sqrt(self.disp2[None])
 
     @ti.kernel

@@ -139,7 +139,7 @@ class NeighborList:
             lin = self.cell_of[i]
             k = ti.atomic_add(self.cell_count[lin], 1)
             self.cell_particles[self.cell_start[lin] + k] = i
-        for c in range(self.cell_count.shape[0]):  # each cell's particles by id (insertion sort)
+        for c in range(self.cell_count.shape[0]):  # each cell's particles by slot (insertion sort)
             for a in range(self.cell_start[c] + 1, self.cell_start[c + 1]):
                 key = self.cell_particles[a]
                 b = a - 1
