@@ -2,10 +2,10 @@
 
     python benchmarks/profile_step.py [--n 20000] [--repeats 300]
 
-Times each kernel of a step separately (ti.sync() around each block): force evaluation
-(contacts + walls + gravity), the fused half kicks and drift, the closing kick, a neighbour
-rebuild, one observables sample of the vibrated system, and the whole step with the
-engine's Python loop; reports the rebuild frequency of the bed and the share of each part.
+Times the parts of a step separately (ti.sync() around each block): the force evaluation
+(contacts + walls + gravity) alone, the half kicks and drift alone, a neighbour rebuild, and
+the whole step with the engine's Python loop (where forces, kicks and drift are one kernel);
+reports the rebuild frequency of the bed and the share of each part.
 """
 
 import argparse
@@ -52,7 +52,6 @@ def main(argv=None):
     parts = {
         "forces": ms(lambda: eng.forces.compute(c.dt, eng.time), args.repeats),
         "rebuild": ms(lambda: eng.nlist.rebuild(eng.state.x, eng.state.radius), max(10, args.repeats // 10)),
-        "closing_kick": ms(lambda: eng.integrator.kick(0.0), args.repeats),
         "kicks_drift": ms(lambda: eng.integrator.kicks_drift(0.0, 2), args.repeats),
     }
     per_step = {"forces": parts["forces"], "kicks_drift": parts["kicks_drift"],

@@ -9,7 +9,7 @@ from . import backend
 from .constants import Constants
 from .domain import Domain
 from .contact_law import LawParams, vec3
-from .forces import ForceField
+from .forces import ForceField, inverse
 from .integrator import VelocityVerlet
 from .neighbors import NeighborList
 from .reorder import MemoryOrder
@@ -52,9 +52,10 @@ class Engine:
         self.wall_history = ti.Vector.field(3, ti.f64, (n, max(1, self.n_walls)))
         self.law = LawParams.field(shape=())
         self.pp_friction = Friction.field(shape=())
-        self.forces = ForceField(self.state, self.nlist, self.walls, self.n_walls, self.law,
+        self.wall_kinds = tuple(w.as_struct()["kind"] for w in walls)
+        self.forces = ForceField(self.state, self.nlist, self.walls, self.wall_kinds, self.law,
                                  self.pp_friction, self.wall_history)
-        self.integrator = VelocityVerlet(self.state, self.nlist.x_ref, self.domain)
+        self.integrator = VelocityVerlet(self.state, self.nlist.x_ref, self.domain, self.forces)
         # spatial sorting at each rebuild; a system small enough to run serially needs none
         self.memory_order = None if self.state.serial else MemoryOrder(self.state, self.nlist,
                                                                         self.wall_history, self.n_walls)
@@ -72,7 +73,11 @@ class Engine:
         self.forces.gravity[None] = (0.0, 0.0, -c.gravity)
 
     def set_wall(self, k: int, wall) -> None:
-        self.walls[k] = wall.as_struct()
+        """Replace wall k by one of the same kind (the kinds are compiled into the kernels)."""
+        row = wall.as_struct()
+        if row["kind"] != self.wall_kinds[k]:
+            raise ValueError(f"wall {k}: a {type(wall).__name__} cannot replace a wall of another kind")
+        self.walls[k] = row
 
     def set_state(self, x, v=None, w=None, radius=None, mass=None, inertia=None,
                   consts: Constants | None = None) -> None:
@@ -105,19 +110,19 @@ class Engine:
 
     def refresh_forces(self) -> None:
         """Evaluate the forces of the current state (after changing walls or constants)."""
-        self.forces.compute(0.0, self.time)
+        self.integrator.forces_then_kicks(0.0, 0.0, self.time, 0, False)
 
     # -- stepping -----------------------------------------------------------------
     def step(self, nsteps: int = 1) -> None:
         """Advance ``nsteps`` velocity-Verlet steps, rebuilding the neighbour list when a
         particle has moved more than half the skin (or every ``rebuild_every`` steps).
 
-        Within the call the closing half kick of one step, the opening half kick of the next
-        and its drift run in one kernel; the state is synchronised (x, v and forces at the
-        same time) when the call returns."""
+        Within the call a step is one kernel: the forces, then the closing half kick of this
+        step, the opening half kick of the next and its drift; the state is synchronised
+        (x, v and forces at the same time) when the call returns."""
         if nsteps <= 0:
             return
-        dt = self.dt
+        dt, inv_dt = self.dt, inverse(self.dt)
         moved = self.integrator.kicks_drift(dt, 1)
         for k in range(nsteps):
             self.steps += 1
@@ -129,10 +134,8 @@ class Engine:
                 self.rebuild()
                 self._last_rebuild = self.steps
             self.time = self.steps * dt
-            self.forces.compute(dt, self.time)
-            if k < nsteps - 1:
-                moved = self.integrator.kicks_drift(dt, 2)
-        self.integrator.kick(dt)
+            last = k == nsteps - 1  # the closing half kick only, or the next step's kick and drift
+            moved = self.integrator.forces_then_kicks(dt, inv_dt, self.time, 1 if last else 2, not last)
 
     def field_bytes(self) -> dict[str, int]:
         """Bytes held in Taichi fields, by owner (particle state, neighbour list, walls)."""

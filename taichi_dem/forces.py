@@ -22,51 +22,70 @@ from .walls import wall_contact, wall_motion
 CPU_BLOCK = 512  # iterations per task of a parallel loop on Taichi 1.7's CPU backend
 
 
+def inverse(dt: float) -> float:
+    """1/dt for the contact law's rolling cap; 0 where dt = 0 (no step, no cap)."""
+    return 1.0 / dt if dt > 0.0 else 0.0
+
+
 @ti.data_oriented
 class ForceField:
-    def __init__(self, state, nlist, walls, n_walls, law, pp_friction, wall_history):
+    def __init__(self, state, nlist, walls, wall_kinds, law, pp_friction, wall_history):
         self.state, self.nlist, self.walls, self.law = state, nlist, walls, law
-        self.n_walls = n_walls
+        self.wall_kinds = tuple(wall_kinds)  # compiled in: each wall's code is its kind's only
+        self.n_walls = len(self.wall_kinds)
         self.period = nlist.period
         self.pp_friction = pp_friction  # struct field: mu_s, mu_r of particle-particle contacts
         self.wall_history = wall_history  # ξ per particle and wall
         self.gravity = ti.Vector.field(3, ti.f64, ())  # [m/s^2]
-        self.wall_dz = ti.field(ti.f64, max(1, n_walls))  # this step's wall offsets along z
-        self.wall_vel = ti.Vector.field(3, ti.f64, max(1, n_walls))  # and velocities
+        self.wall_dz = ti.field(ti.f64, max(1, self.n_walls))  # this step's wall offsets along z
+        self.wall_vel = ti.Vector.field(3, ti.f64, max(1, self.n_walls))  # and velocities
         cfg = ti.lang.impl.current_cfg()
         self.threads = max(1, cfg.cpu_max_num_threads) if cfg.arch in (ti.x64, ti.arm64) else 1
 
     def compute(self, dt: float, time: float) -> None:
         """Forces and torques of the current positions at ``time`` (dt: history increment)."""
-        if self.nlist.half:
-            self._compute_half(dt, time)
+        self._compute(dt, inverse(dt), time)
+
+    @ti.kernel
+    def _compute(self, dt: ti.f64, inv_dt: ti.f64, time: ti.f64):
+        self.evaluate(dt, inv_dt, time)
+
+    @ti.func
+    def evaluate(self, dt, inv_dt, time):
+        """The force evaluation as parallel loops, for a kernel of this or another module
+        (the integrator fuses it with the kicks: one kernel launch less per step)."""
+        self._walls_motion(time)
+        if ti.static(self.nlist.half):
+            self._even_phase(dt, inv_dt)
+            self._odd_phase(dt, inv_dt)
         else:
-            self._compute_full(dt, time)
+            self._gather(dt, inv_dt)
 
     # -- one particle, one contact ----------------------------------------------------------
     @ti.func
-    def _body(self, i, dt):
+    def _body(self, i, dt, inv_dt):
         """Gravity and the walls' contacts on particle i: (force, torque)."""
         x, v, w = ti.static(self.state.x, self.state.v, self.state.w)
         ri, inertia = self.state.radius[i], self.state.inertia[i]
         force = self.state.mass[i] * self.gravity[None]
         torque = vec3(0.0)
         for k in ti.static(range(self.n_walls)):
-            delta, en, vw = wall_contact(self.walls[k], x[i], ri, self.wall_dz[k], self.wall_vel[k])
+            delta, en, vw = wall_contact(self.walls[k], self.wall_kinds[k], x[i], ri, self.wall_dz[k],
+                                         self.wall_vel[k])
             if delta > 0.0:
                 vc = vw - v[i] - w[i].cross(ri * en)
                 fn, ft, mr, xi = contact_force(
                     en, delta, vc, w[i], ri, inertia, self.wall_history[i, k],
-                    self.walls[k].mu_s, self.walls[k].mu_r, self.law[None], dt)
+                    self.walls[k].mu_s, self.walls[k].mu_r, self.law[None], dt, inv_dt)
                 self.wall_history[i, k] = xi
                 force += fn + ft
                 torque += (ri * en).cross(ft) + mr
-            else:
+            elif self.wall_history[i, k].norm_sqr() > 0.0:  # contact open: history deleted
                 self.wall_history[i, k] = vec3(0.0)
         return force, torque
 
     @ti.func
-    def _pair(self, i, s, dt):
+    def _pair(self, i, s, dt, inv_dt):
         """Contact of particle i's slot s (PHYSICS.md §2): updates its history and returns
         (partner j, force on i, torque on i, torque on j); the force on j is minus that on i."""
         x, v, w = ti.static(self.state.x, self.state.v, self.state.w)
@@ -82,18 +101,22 @@ class ForceField:
         if d2 < (ra + rb) * (ra + rb):  # in contact: only then the square root
             dist = ti.sqrt(d2)
             delta = ra + rb - dist
-            en = d / dist  # from a to b
-            r_eff = ra * rb / (ra + rb)
-            i_eff = inertia[a] * inertia[b] / (inertia[a] + inertia[b])
-            vc = v[b] - v[a] + w[b].cross(-rb * en) - w[a].cross(ra * en)
+            en = d * (1.0 / dist)  # from a to b
+            ia, ib = inertia[a], inertia[b]
+            r_eff, i_eff = 0.5 * ra, 0.5 * ia  # equal partners (the common case): no divisions
+            if ra != rb or ia != ib:
+                r_eff, i_eff = ra * rb / (ra + rb), ia * ib / (ia + ib)
+            # surface velocity of b relative to a at the contact: v_b - v_a + ω_b×(-r_b en) - ω_a×(r_a en)
+            vc = v[b] - v[a] - (ra * w[a] + rb * w[b]).cross(en)
             fn, ft, mr, xi = contact_force(
                 en, delta, vc, w[a] - w[b], r_eff, i_eff, history[i, s],
-                self.pp_friction[None].mu_s, self.pp_friction[None].mu_r, self.law[None], dt)
+                self.pp_friction[None].mu_s, self.pp_friction[None].mu_r, self.law[None], dt, inv_dt)
             history[i, s] = xi
             f_i = sign * (fn + ft)
             # lever arm of particle p toward the contact point: R_p (sign_p en) × (sign_p ft)
-            t_i = (radius[i] * en).cross(ft) + sign * mr
-            t_j = (radius[j] * en).cross(ft) - sign * mr
+            arm = en.cross(ft)
+            t_i = radius[i] * arm + sign * mr
+            t_j = radius[j] * arm - sign * mr
         elif history[i, s].norm_sqr() > 0.0:  # contact open: history deleted (written only
             history[i, s] = vec3(0.0)         # when set, sparing the memory traffic)
         return j, f_i, t_i, t_j
@@ -104,14 +127,13 @@ class ForceField:
             self.wall_dz[k], self.wall_vel[k] = wall_motion(self.walls[k], time)
 
     # -- full list: gather ------------------------------------------------------------------
-    @ti.kernel
-    def _compute_full(self, dt: ti.f64, time: ti.f64):
-        self._walls_motion(time)
+    @ti.func
+    def _gather(self, dt, inv_dt):
         ti.loop_config(serialize=self.state.serial)
         for i in range(self.state.n):
-            force, torque = self._body(i, dt)
+            force, torque = self._body(i, dt, inv_dt)
             for s in range(self.nlist.count[i]):
-                _j, f_i, t_i, _t_j = self._pair(i, s, dt)
+                _j, f_i, t_i, _t_j = self._pair(i, s, dt, inv_dt)
                 force += f_i
                 torque += t_i
             self.state.f[i] = force
@@ -143,7 +165,7 @@ class ForceField:
         return nl.cell_start[slab * nl.slab_cells], nl.cell_start[(slab + 1) * nl.slab_cells]
 
     @ti.func
-    def _slab_pairs(self, slab, dt):
+    def _slab_pairs(self, slab, dt, inv_dt):
         """Every pair owned by the particles of ``slab``, added to both partners."""
         f, t = ti.static(self.state.f, self.state.t)
         first, last = self._slab_range(slab)
@@ -151,7 +173,7 @@ class ForceField:
             i = self.nlist.cell_particles[k]
             force, torque = vec3(0.0), vec3(0.0)
             for s in range(self.nlist.count[i]):
-                j, f_i, t_i, t_j = self._pair(i, s, dt)
+                j, f_i, t_i, t_j = self._pair(i, s, dt, inv_dt)
                 force += f_i
                 torque += t_i
                 f[j] = f[j] - f_i  # plain load and store: no other slab writes j now
@@ -160,7 +182,7 @@ class ForceField:
             t[i] = t[i] + torque
 
     @ti.func
-    def _even_phase(self, dt):
+    def _even_phase(self, dt, inv_dt):
         """Even slab s: gravity and walls of slabs s and s + 1 (only s writes them in this
         phase), then the pairs owned in s."""
         count = ti.static((self.nlist.n_slabs + 1) // 2)
@@ -173,21 +195,16 @@ class ForceField:
                 _, last = self._slab_range(ti.min(slab + 1, self.nlist.n_slabs - 1))
                 for m in range(first, last):
                     i = self.nlist.cell_particles[m]
-                    self.state.f[i], self.state.t[i] = self._body(i, dt)
-                self._slab_pairs(slab, dt)
+                    self.state.f[i], self.state.t[i] = self._body(i, dt, inv_dt)
+                self._slab_pairs(slab, dt, inv_dt)
 
     @ti.func
-    def _odd_phase(self, dt):
+    def _odd_phase(self, dt, inv_dt):
         """Odd slab s: the pairs owned in s."""
         count = ti.static(self.nlist.n_slabs // 2)
         ti.loop_config(serialize=self.state.serial)
         for q in range(-(-count // self.threads) * self.threads * CPU_BLOCK):
             k = self._phase_slab(q, count)
             if k >= 0:
-                self._slab_pairs(2 * k + 1, dt)
+                self._slab_pairs(2 * k + 1, dt, inv_dt)
 
-    @ti.kernel
-    def _compute_half(self, dt: ti.f64, time: ti.f64):
-        self._walls_motion(time)
-        self._even_phase(dt)
-        self._odd_phase(dt)

@@ -5,7 +5,9 @@ that depend on velocity see the half-step velocity, as in LAMMPS/LIGGGHTS nve/sp
 Spheres need no orientation, so ω is integrated like v. To save kernel launches, the
 closing half kick of one step and the opening half kick of the next run in one kernel
 (as two separate additions, so the arithmetic is exactly that of the unfused scheme), and
-the same kernel returns the largest displacement since the last neighbour rebuild.
+the same kernel returns the largest displacement since the last neighbour rebuild; within a
+step that kernel also evaluates the forces first (``forces_then_kicks``), so a step is one
+kernel launch.
 """
 
 import taichi as ti
@@ -15,16 +17,29 @@ from .domain import min_image, wrap_position
 
 @ti.data_oriented
 class VelocityVerlet:
-    def __init__(self, state, x_ref, domain):
+    def __init__(self, state, x_ref, domain, forces):
         self.state = state
         self.lo, self.period = tuple(domain.lo), domain.period
         self.x_ref = x_ref  # positions at the last neighbour rebuild
+        self.forces = forces  # the ForceField whose evaluation the step kernel runs first
         self.disp2 = ti.field(ti.f64, ())
 
     @ti.kernel
     def kicks_drift(self, dt: ti.f64, kicks: ti.i32) -> ti.f64:
         """``kicks`` half kicks (1 or 2), then the drift; returns the max displacement [m]
         since the last rebuild (a non-finite position counts as huge)."""
+        return self._kicks(dt, kicks, True)
+
+    @ti.kernel
+    def forces_then_kicks(self, dt: ti.f64, inv_dt: ti.f64, time: ti.f64, kicks: ti.i32, drift: ti.i32) -> ti.f64:
+        """Forces at ``time``, then ``kicks`` half kicks (0, 1 or 2) and, if ``drift``, the
+        drift: one kernel launch per step. Returns the max displacement since the last
+        rebuild (0 without drift)."""
+        self.forces.evaluate(dt, inv_dt, time)
+        return self._kicks(dt, kicks, drift)
+
+    @ti.func
+    def _kicks(self, dt, kicks, drift):
         x, v, w, f, t = ti.static(self.state.x, self.state.v, self.state.w, self.state.f, self.state.t)
         mass, inertia, x_ref = ti.static(self.state.mass, self.state.inertia, self.x_ref)
         self.disp2[None] = 0.0
@@ -35,19 +50,11 @@ class VelocityVerlet:
             for _ in range(kicks):
                 v[i] += hv
                 w[i] += hw
-            x[i] = wrap_position(x[i] + dt * v[i], self.lo, self.period)
-            r = min_image(x[i] - x_ref[i], self.period).norm_sqr()
-            if not (r <= 1e300):
-                r = 1e300
-            ti.atomic_max(self.disp2[None], r)
+            if drift:
+                x[i] = wrap_position(x[i] + dt * v[i], self.lo, self.period)
+                r = min_image(x[i] - x_ref[i], self.period).norm_sqr()
+                if not (r <= 1e300):
+                    r = 1e300
+                if r > self.disp2[None]:  # atomics only on a new maximum
+                    ti.atomic_max(self.disp2[None], r)
         return ti.sqrt(self.disp2[None])
-
-    @ti.kernel
-    def kick(self, dt: ti.f64):
-        """The closing half kick."""
-        v, w, f, t = ti.static(self.state.v, self.state.w, self.state.f, self.state.t)
-        mass, inertia = ti.static(self.state.mass, self.state.inertia)
-        ti.loop_config(serialize=self.state.serial)
-        for i in range(self.state.n):
-            v[i] += (0.5 * dt / mass[i]) * f[i]
-            w[i] += (0.5 * dt / inertia[i]) * t[i]

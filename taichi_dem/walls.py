@@ -107,47 +107,69 @@ def wall_motion(wall: ti.template(), t: ti.f64):
 
 
 @ti.func
-def wall_contact(wall: ti.template(), x: vec3, radius: ti.f64, dz: ti.f64, vel: vec3):
-    """(overlap, en from the particle to the wall, wall velocity) for one wall displaced by
-    ``dz`` along z and moving with ``vel`` (from ``wall_motion``)."""
+def wall_contact(wall: ti.template(), kind: ti.template(), x: vec3, radius: ti.f64, dz: ti.f64, vel: vec3):
+    """(overlap, en from the particle to the wall, wall velocity) for one wall of ``kind``
+    (compile-time) displaced by ``dz`` along z and moving with ``vel`` (from ``wall_motion``).
+    en is meaningful only where the overlap is positive; a particle clearly away from a
+    curved wall is told apart on squared distances, without square roots."""
     delta = -1.0
     en = vec3(0.0, 0.0, 1.0)
-    if wall.kind == PLANE:
+    if ti.static(kind == PLANE):
         dist = (x - wall.point).dot(wall.normal) - dz * wall.normal[2]
         delta = radius - dist
         en = -wall.normal
     else:
         rel = vec3(x[0] - wall.point[0], x[1] - wall.point[1], 0.0)
-        r = rel.norm()
-        er = vec3(1.0, 0.0, 0.0)
-        if r > 0.0:
-            er = rel / r
-        if wall.kind == CYLINDER:
-            delta = radius - (wall.radius - r)
-            en = er
-        else:  # ANNULUS
+        r2 = rel.norm_sqr()
+        near = True
+        if ti.static(kind == CYLINDER):
+            reach = wall.radius - radius  # contact where r > reach
+            near = reach < 0.0 or r2 > reach * reach
+        else:  # ANNULUS: contact only within radius of the (r, z) rectangle
             z = x[2] - dz
-            qr = ti.min(ti.max(r, wall.r_in), wall.r_out)
-            qz = ti.min(ti.max(z, wall.z_lo), wall.z_hi)
-            gap_r, gap_z = qr - r, qz - z
-            dist = ti.sqrt(gap_r * gap_r + gap_z * gap_z)
-            if dist > 0.0:
-                delta = radius - dist
-                en = (gap_r * er + gap_z * vec3(0.0, 0.0, 1.0)) / dist
+            inner = wall.r_in - radius
+            outer = wall.r_out + radius
+            near = z > wall.z_lo - radius and z < wall.z_hi + radius and r2 < outer * outer \
+                and (inner < 0.0 or r2 > inner * inner)
+        if near:
+            r = ti.sqrt(r2)
+            er = vec3(1.0, 0.0, 0.0)
+            if r > 0.0:
+                er = rel / r
+            if ti.static(kind == CYLINDER):
+                delta = radius - (wall.radius - r)
+                en = er
             else:
-                # centre inside the solid: push out through the nearest face
-                faces = ti.Vector([r - wall.r_in, wall.r_out - r, z - wall.z_lo, wall.z_hi - z])
-                k = 0
-                for m in ti.static(range(1, 4)):
-                    if faces[m] < faces[k]:
-                        k = m
-                delta = radius + faces[k]
-                if k == 0:
-                    en = er
-                elif k == 1:
-                    en = -er
-                elif k == 2:
-                    en = vec3(0.0, 0.0, 1.0)
-                else:
-                    en = vec3(0.0, 0.0, -1.0)
+                delta, en = _annulus_contact(wall, r, er, x[2] - dz, radius)
     return delta, en, vel
+
+
+@ti.func
+def _annulus_contact(wall: ti.template(), r: ti.f64, er: vec3, z: ti.f64, radius: ti.f64):
+    """(overlap, en) of a particle at (r, z) (unit radial er) with a solid tube."""
+    delta = -1.0
+    en = vec3(0.0, 0.0, 1.0)
+    qr = ti.min(ti.max(r, wall.r_in), wall.r_out)
+    qz = ti.min(ti.max(z, wall.z_lo), wall.z_hi)
+    gap_r, gap_z = qr - r, qz - z
+    dist = ti.sqrt(gap_r * gap_r + gap_z * gap_z)
+    if dist > 0.0:
+        delta = radius - dist
+        en = (gap_r * er + gap_z * vec3(0.0, 0.0, 1.0)) / dist
+    else:
+        # centre inside the solid: push out through the nearest face
+        faces = ti.Vector([r - wall.r_in, wall.r_out - r, z - wall.z_lo, wall.z_hi - z])
+        k = 0
+        for m in ti.static(range(1, 4)):
+            if faces[m] < faces[k]:
+                k = m
+        delta = radius + faces[k]
+        if k == 0:
+            en = er
+        elif k == 1:
+            en = -er
+        elif k == 2:
+            en = vec3(0.0, 0.0, 1.0)
+        else:
+            en = vec3(0.0, 0.0, -1.0)
+    return delta, en
