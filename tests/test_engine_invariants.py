@@ -102,3 +102,30 @@ def test_leaving_the_domain_and_nan_are_loud():
     eng.set_state(np.array([[0.0, 0.0, 0.0], [5 * r, 0, 0]]), np.array([[np.nan, 0, 0], [0, 0, 0]]), consts=c)
     with pytest.raises(DomainError, match="non-finite"):
         eng.step(1)
+
+
+def test_force_refresh_moves_nothing():
+    """Forces of the current state (the step kernel with no kick and no drift) change only f
+    and t: positions and velocities stay bitwise the same."""
+    c = derive(spec_with("gravity=0"))
+    x, v, w, domain = dense_cluster(c, seed=3)
+    eng = make_engine(c, domain)
+    eng.set_state(x, v, w, consts=c)
+    before = eng.state.get()
+    eng.state.f.fill(0.0)
+    eng.refresh_forces()
+    after = eng.state.get()
+    for key in ("x", "v", "w"):
+        np.testing.assert_array_equal(after[key], before[key])
+    assert np.abs(after["f"]).max() > 0.0  # the forces are there again
+
+
+def test_a_wall_is_replaced_only_by_one_of_its_kind():
+    c = derive(spec_with())
+    lo, hi = np.array([-0.01] * 3), np.array([0.01] * 3)
+    eng = Engine(c, 1, (lo, hi), [PlaneWall((0, 0, -0.01), (0, 0, 1), c.mu_s_pw, c.mu_r_pw)],
+                 skin=0.2 * c.radius, capacity=4)
+    eng.set_wall(0, PlaneWall((0, 0, -0.009), (0, 0, 1), c.mu_s_pw, c.mu_r_pw))
+    from taichi_dem.walls import CylinderWall
+    with pytest.raises(ValueError, match="wall 0"):
+        eng.set_wall(0, CylinderWall((0.0, 0.0), 0.009, c.mu_s_pw, c.mu_r_pw))

@@ -67,6 +67,25 @@ def test_silo_side_wall_pushes_inward():
     np.testing.assert_allclose(f / np.linalg.norm(f), [-0.6, -0.8, 0.0], atol=1e-9)
 
 
+def test_silo_side_wall_no_contact_just_inside_and_on_the_axis():
+    c = derive(spec_with("gravity=0"))
+    radius = 0.01
+    eng = single(c, [CylinderWall((0.0, 0.0), radius, c.mu_s_pw, c.mu_r_pw)], (-0.012, -0.012, -0.01), (0.012, 0.012, 0.01))
+    for p in ((radius - c.radius - D0) * np.array([0.6, 0.8, 0.0]), np.zeros(3)):
+        eng.set_state(p[None, :], consts=c)
+        assert not eng.state.f.to_numpy().any(), p
+
+
+def test_centre_inside_the_tube_wall_is_pushed_out_through_the_nearest_face():
+    c = derive(spec_with("gravity=0"))
+    eng = single(c, [tube(c)])
+    depth = 0.1e-3  # centre 0.1 mm inside the inner face
+    eng.set_state(np.array([[R_IN + depth, 0.0, 0.01]]), consts=c)
+    f = eng.state.f.to_numpy()[0]
+    assert f[0] == pytest.approx(-c.rho_pw * (c.radius + depth) ** 1.5, rel=1e-6)  # toward the axis
+    assert f[1] == 0.0 and f[2] == 0.0
+
+
 def test_particle_on_the_oscillating_rim_follows_it():
     c = derive(spec_with())
     amp, freq = 1.0e-3, 10.0  # Gamma = A w^2 / g = 0.40: the particle must not lift off
