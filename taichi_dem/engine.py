@@ -153,7 +153,7 @@ class Engine:
             "state": sum(size(getattr(st, k)) for k in st.VECTORS + st.SCALARS + ("ids", "where")),
             "neighbours": sum(size(f) for f in (nl.count, nl.partner, nl.history, nl.old_count, nl.old_partner,
                                                 nl.old_history, nl.x_ref, nl.cell_of, nl.cell_particles)),
-            "cells": size(nl.cell_count) + size(nl.cell_start),
+            "cells": size(nl.cell_count) + size(nl.cell_start) + size(nl.block_start),
             "wall_history": size(self.wall_history),
         }
 

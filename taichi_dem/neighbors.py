@@ -74,6 +74,10 @@ class NeighborList:
             raise ValueError(f"neighbour grid of {self.dims} cells is too large: shrink the domain")
         self.cell_count = ti.field(ti.i32, ncell)
         self.cell_start = ti.field(ti.i32, ncell + 1)
+        # the prefix sum over cells runs in blocks of about sqrt(ncell) cells: block totals in
+        # parallel, their offsets serially, then each block's cells in parallel again
+        self.scan_block = max(64, int(math.isqrt(ncell)))
+        self.block_start = ti.field(ti.i32, -(-ncell // self.scan_block) + 1)
         self.cell_of = ti.field(ti.i32, n)
         self.cell_particles = ti.field(ti.i32, n)
         self.count = ti.field(ti.i32, n)  # active slots per particle
@@ -126,11 +130,26 @@ class NeighborList:
 
     @ti.kernel
     def _scan(self):
+        """cell_start = exclusive prefix sum of cell_count (then cleared), in three passes
+        that are parallel but the middle one, over the blocks' totals: a serial loop over
+        every cell is one GPU thread walking a million cells."""
+        ncell, size = ti.static(self.cell_count.shape[0], self.scan_block)
+        nblock = ti.static(self.block_start.shape[0] - 1)
+        for b in range(nblock):
+            total = 0
+            for c in range(b * size, ti.min((b + 1) * size, ncell)):
+                total += self.cell_count[c]
+            self.block_start[b + 1] = total
         ti.loop_config(serialize=True)
-        self.cell_start[0] = 0
-        for c in range(self.cell_count.shape[0]):
-            self.cell_start[c + 1] = self.cell_start[c] + self.cell_count[c]
-            self.cell_count[c] = 0
+        for b in range(nblock):
+            self.block_start[b + 1] += self.block_start[b]
+        for b in range(nblock):
+            run = self.block_start[b]
+            for c in range(b * size, ti.min((b + 1) * size, ncell)):
+                self.cell_start[c] = run
+                run += self.cell_count[c]
+                self.cell_count[c] = 0
+        self.cell_start[ncell] = self.block_start[nblock]
 
     @ti.kernel
     def _fill(self):

@@ -3,9 +3,10 @@
 Per sample: z-histograms of the particles inside the tube (r < r_in, above the tube's
 lower end) and outside it (r > r_out), kinetic energy, contact count, mean vertical
 velocity in the tube, and sums for the radial profile of v_z against (r/r_in)^2 in equal-
-area bins spanning the disc that centres can reach, r <= r_in - R. Only these small arrays move to the host. The reduction runs on one thread in a
-fixed order, so the recorded values are bitwise reproducible (it is called tens of times
-per period, against tens of thousands of steps).
+area bins spanning the disc that centres can reach, r <= r_in - R. Only these small arrays
+move to the host. The reduction is parallel and still bitwise reproducible: counts are
+integers (atomics in any order are exact), and the floating-point sums are taken by fixed
+blocks of particles, each summed in slot order, then over the blocks in order.
 
 Free-surface height of a region (inside / outside the tube): with n_layer the number of
 spheres in one close-packed monolayer of the region's cross-section (packing fraction
@@ -26,6 +27,8 @@ HEX_PACKING_2D = math.pi / (2.0 * math.sqrt(3.0))
 
 @ti.data_oriented
 class Observer:
+    BLOCK = 256  # particles per block of the reduction's floating-point sums
+
     def __init__(self, engine, geo, radius: float, profile_bins: int):
         self.engine, self.geo = engine, geo
         self.radius = radius
@@ -40,6 +43,11 @@ class Observer:
         self.sums = ti.field(ti.f64, 4)  # kinetic energy, contacts, sum v_z in tube, n in tube
         self.prof_sum = ti.field(ti.f64, profile_bins)
         self.prof_count = ti.field(ti.i32, profile_bins)
+        self.contacts = ti.field(ti.i32, ())
+        self.tube_count = ti.field(ti.i32, ())
+        nblock = -(-engine.n // self.BLOCK)
+        self.block_sums = ti.Vector.field(2, ti.f64, nblock)  # kinetic energy, sum v_z in tube
+        self.block_profile = ti.field(ti.f64, (nblock, profile_bins))
         area_in = math.pi * geo.tube_r_in**2
         area_out = geo.cross_section - math.pi * geo.tube_r_out**2
         disc = math.pi * radius**2
@@ -52,33 +60,49 @@ class Observer:
         x, v, w, radius, mass, inertia = ti.static(st.x, st.v, st.w, st.radius, st.mass, st.inertia)
         count, partner = ti.static(nl.count, nl.partner)
         r_in, r_out = ti.static(self.geo.tube_r_in, self.geo.tube_r_out)
+        size, nblock, nbins = ti.static(self.BLOCK, self.block_sums.shape[0], self.nbins)
         for k in range(self.nz):
             self.hist_in[k] = 0
             self.hist_out[k] = 0
         for k in range(4):
             self.sums[k] = 0.0
-        ti.loop_config(serialize=True)  # fixed summation order: outputs are reproducible
-        for i in range(st.n):
-            p = x[i]
-            vi = v[i]
-            ti.atomic_add(self.sums[0], 0.5 * mass[i] * vi.norm_sqr() + 0.5 * inertia[i] * w[i].norm_sqr())
+        self.contacts[None] = 0
+        for i in range(st.n):  # the contacts: integers, so atomics in any order are exact
             touching = 0
             for s in range(count[i]):
                 j = partner[i, s]
-                if (ti.static(nl.half) or j > i) and min_image(x[j] - p, nl.period).norm() < radius[i] + radius[j]:
+                if (ti.static(nl.half) or j > i) and min_image(x[j] - x[i], nl.period).norm() < radius[i] + radius[j]:
                     touching += 1
-            ti.atomic_add(self.sums[1], ti.cast(touching, ti.f64))
-            r = ti.sqrt(p[0] * p[0] + p[1] * p[1])
-            kz = ti.min(ti.max(ti.cast(ti.floor((p[2] - self.z0) / self.dz), ti.i32), 0), self.nz - 1)
-            if r < r_in and p[2] >= tube_lo:
-                ti.atomic_add(self.hist_in[kz], 1)
-                ti.atomic_add(self.sums[2], vi[2])
-                ti.atomic_add(self.sums[3], 1.0)
-                b = ti.min(ti.cast(ti.floor((r / r_in) ** 2 / self.r2_max * self.nbins), ti.i32), self.nbins - 1)
-                ti.atomic_add(self.prof_sum[b], vi[2])
-                ti.atomic_add(self.prof_count[b], 1)
-            elif r > r_out:
-                ti.atomic_add(self.hist_out[kz], 1)
+            ti.atomic_add(self.contacts[None], touching)
+        for b in range(nblock):  # the rest by blocks of particles, each summed in slot order
+            ke, vz = 0.0, 0.0
+            for q in range(nbins):
+                self.block_profile[b, q] = 0.0
+            for i in range(b * size, ti.min((b + 1) * size, st.n)):
+                p = x[i]
+                vi = v[i]
+                ke += 0.5 * mass[i] * vi.norm_sqr() + 0.5 * inertia[i] * w[i].norm_sqr()
+                r = ti.sqrt(p[0] * p[0] + p[1] * p[1])
+                kz = ti.min(ti.max(ti.cast(ti.floor((p[2] - self.z0) / self.dz), ti.i32), 0), self.nz - 1)
+                if r < r_in and p[2] >= tube_lo:
+                    ti.atomic_add(self.hist_in[kz], 1)
+                    ti.atomic_add(self.tube_count[None], 1)
+                    vz += vi[2]
+                    m = ti.min(ti.cast(ti.floor((r / r_in) ** 2 / self.r2_max * nbins), ti.i32), nbins - 1)
+                    self.block_profile[b, m] += vi[2]
+                    ti.atomic_add(self.prof_count[m], 1)
+                elif r > r_out:
+                    ti.atomic_add(self.hist_out[kz], 1)
+            self.block_sums[b] = ti.Vector([ke, vz])
+        ti.loop_config(serialize=True)  # the blocks' sums in block order: reproducible bits
+        for b in range(nblock):
+            self.sums[0] += self.block_sums[b][0]
+            self.sums[2] += self.block_sums[b][1]
+            for q in range(nbins):
+                self.prof_sum[q] += self.block_profile[b, q]
+        self.sums[1] = ti.cast(self.contacts[None], ti.f64)
+        self.sums[3] = ti.cast(self.tube_count[None], ti.f64)
+        self.tube_count[None] = 0
 
     def set_tracers(self, ids: np.ndarray) -> None:
         self.tracer_ids = ti.field(ti.i32, len(ids))
