@@ -1,0 +1,87 @@
+"""The device reductions against numpy: the cell list's prefix sum and the observables of a
+sample (counts exactly, floating-point sums to round-off)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from taichi_dem.constants import derive
+from taichi_dem.packing import fcc_block
+from taichi_dem.system import Geometry, build_engine
+from taichi_dem.observables import Observer
+
+from conftest import REGISTRY
+from taichi_dem.spec import load_spec
+
+N = 900  # several blocks of the observables' reduction (Observer.BLOCK = 256)
+
+
+@pytest.fixture(scope="module")
+def system():
+    spec = load_spec(REGISTRY / "quick" / "quick_baseline.json")
+    c = derive(spec)
+    geo = Geometry.of(spec)
+    d = spec.particles.diameter
+    half = geo.lateral_reach
+    # a block from below the tube's lower end: particles inside the tube and around it
+    x = fcc_block(4 * N, d, (-half, -half), (half, half), geo.tube_z_lo - 2 * d, jitter=0.05, seed=5)
+    r = np.hypot(x[:, 0], x[:, 1])
+    free = (r < geo.tube_r_in - d / 2) | (r > geo.tube_r_out + d / 2) | (x[:, 2] < geo.tube_z_lo - d / 2)
+    x = x[free & (r < geo.silo_radius - d / 2)][:N]
+    assert len(x) == N
+    rng = np.random.default_rng(1)
+    eng = build_engine(spec, n=N, consts=c)
+    eng.set_state(x, v=rng.normal(0, 0.05, (N, 3)), w=rng.normal(0, 50.0, (N, 3)), consts=c)
+    return spec, c, geo, eng
+
+
+def test_cell_starts_are_the_prefix_sum_of_the_counts(system):
+    *_, eng = system
+    nl = eng.nlist
+    ncell = nl.cell_count.shape[0]
+    assert ncell > nl.scan_block  # several blocks of the scan
+    counts = np.bincount(nl.cell_of.to_numpy(), minlength=ncell)
+    start = nl.cell_start.to_numpy()
+    np.testing.assert_array_equal(start, np.concatenate([[0], np.cumsum(counts)]))
+
+
+def test_sample_matches_numpy(system):
+    spec, c, geo, eng = system
+    obs = Observer(eng, geo, c.radius, spec.output.profile_bins)
+    tube_lo = geo.tube_z_lo
+    got = obs.sample(tube_lo)
+    st = eng.get_state()
+    x, v, w = st["x"], st["v"], st["w"]
+    ke = 0.5 * (st["mass"] * (v**2).sum(1)).sum() + 0.5 * (st["inertia"] * (w**2).sum(1)).sum()
+    i = np.repeat(np.arange(N), st["contact_count"])
+    j = np.concatenate([st["contact_partner"][k, :m] for k, m in enumerate(st["contact_count"])])
+    touching = np.linalg.norm(x[j] - x[i], axis=1) < st["radius"][i] + st["radius"][j]
+    contacts = int(touching.sum()) // (1 if eng.nlist.half else 2)
+    r = np.hypot(x[:, 0], x[:, 1])
+    inside = (r < geo.tube_r_in) & (x[:, 2] >= tube_lo)
+    assert got["contacts"] == contacts > 0
+    assert got["tube_particles"] == int(inside.sum()) > 0
+    assert got["kinetic_energy"] == pytest.approx(ke, rel=1e-12)
+    assert got["tube_mean_vz"] == pytest.approx(v[inside, 2].mean(), rel=1e-9)
+    kz = np.clip(np.floor((x[:, 2] - obs.z0) / obs.dz).astype(int), 0, obs.nz - 1)
+    np.testing.assert_array_equal(obs.hist_in.to_numpy(), np.bincount(kz[inside], minlength=obs.nz))
+    outside = r > geo.tube_r_out
+    np.testing.assert_array_equal(obs.hist_out.to_numpy(), np.bincount(kz[outside], minlength=obs.nz))
+    nb = spec.output.profile_bins
+    b = np.minimum(np.floor((r[inside] / geo.tube_r_in) ** 2 / obs.r2_max * nb).astype(int), nb - 1)
+    mean, count = obs.take_profile()
+    np.testing.assert_array_equal(count, np.bincount(b, minlength=nb))
+    sums = np.bincount(b, weights=v[inside, 2], minlength=nb)
+    filled = count > 0
+    np.testing.assert_allclose(mean[filled], sums[filled] / count[filled], rtol=1e-9)
+    assert np.isnan(mean[~filled]).all()
+
+
+def test_sample_is_reproducible(system):
+    spec, c, geo, eng = system
+    a = Observer(eng, geo, c.radius, spec.output.profile_bins).sample(geo.tube_z_lo)
+    b = Observer(eng, geo, c.radius, spec.output.profile_bins).sample(geo.tube_z_lo)
+    assert a.keys() == b.keys()
+    for k in a:
+        assert a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])), k
