@@ -7,7 +7,9 @@ then GPU throughput on the vibrated paper system.
    compared with the exact collision integral (scipy, no engine): restitution at
    0.01-3 m/s, particle-particle and particle-wall, must agree within 0.5%, as on the CPU.
 2. The paper system (registry/paper_baseline.json, dense bed, tube vibrating):
-   particle-steps/s over ``--steps`` steps (ti.sync() before the clock stops).
+   particle-steps/s over ``--steps`` steps (ti.sync() before the clock stops), the
+   neighbour rebuilds among them, and the cost of one rebuild and of one observables
+   sample (a run takes ``output.samples_per_period`` samples per period).
 Prints one JSON line; record it in benchmarks/RESULTS.md with the card's name.
 """
 
@@ -47,17 +49,40 @@ def main(argv=None):
 
     if args.n:
         spec = spec.model_copy(update={"particles": spec.particles.model_copy(update={"count": args.n})})
+    from taichi_dem.observables import Observer
+    from taichi_dem.system import Geometry
+
     eng = dense_system(spec, c)
     eng.step(200)
     ti.sync()
+    r0 = eng.nlist.rebuilds
     t0 = time.perf_counter()
     eng.step(args.steps)
     ti.sync()
     rate = args.steps / (time.perf_counter() - t0)
+    rebuilds = eng.nlist.rebuilds - r0
+
+    def ms(f, reps=3):
+        f()
+        ti.sync()
+        t = time.perf_counter()
+        for _ in range(reps):
+            f()
+        ti.sync()
+        return (time.perf_counter() - t) / reps * 1e3
+
+    geo = Geometry.of(spec)
+    obs = Observer(eng, geo, c.radius, spec.output.profile_bins)
+    sample_ms = ms(lambda: obs.sample(geo.tube_z_lo))
+    rebuild_ms = ms(eng.rebuild)
     n = spec.particles.count
+    steps_per_period = 1.0 / spec.vibration.frequency / c.dt
+    run_steps = spec.vibration.periods * steps_per_period
+    run_s = run_steps / rate + spec.vibration.periods * spec.output.samples_per_period * sample_ms / 1e3
     print(json.dumps({"backend": used, "restitution_worst_rel_error": float(worst), "restitution_ok": bool(worst < 5e-3),
                       "particles": n, "steps_per_s": rate, "particle_steps_per_s": rate * n,
-                      "paper_run_minutes": 70 * 0.1 / c.dt / rate / 60}))
+                      "rebuilds_in_timed_steps": rebuilds, "rebuild_ms": rebuild_ms, "sample_ms": sample_ms,
+                      "paper_run_minutes": run_s / 60}))
 
 
 if __name__ == "__main__":
