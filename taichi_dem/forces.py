@@ -43,7 +43,9 @@ class ForceField:
         self.threads = max(1, cfg.cpu_max_num_threads) if cfg.arch in (ti.x64, ti.arm64) else 1
 
     def compute(self, dt: float, time: float) -> None:
-        """Forces and torques of the current positions at ``time`` (dt: history increment)."""
+        """Forces and torques of the current positions at ``time`` (dt: history increment),
+        as a kernel of its own (benchmarks/profile_step.py); the engine's steps and refreshes
+        run ``evaluate`` inside ``VelocityVerlet.forces_then_kicks``."""
         self._compute(dt, inverse(dt), time)
 
     @ti.kernel
