@@ -260,14 +260,13 @@ class NeighborList:
 
     def rebuild(self, x, radius, reorder=None) -> None:
         """Rebuild the lists from positions ``x``; raise on overflow or a particle outside.
-        ``reorder``, if given, moves the particles into cell order and fills the previous-slot
-        buffers itself (reorder.py); the cells are then binned again."""
+        ``reorder``, if given, moves the particles into cell order, with the cell list, and
+        fills the previous-slot buffers itself (reorder.py)."""
         self.bin(x)
         if reorder is None:
             self._save_old()
         else:
             reorder()
-            self.bin(x)
         self._build(x, radius, self.skin)
         self.rebuilds += 1
         found = int(self.max_candidates[None])

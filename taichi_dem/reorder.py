@@ -7,8 +7,9 @@ forces, radius, mass, inertia, wall history and contact slots (partner indices r
 slots re-sorted, the history of a pair negated where its canonical orientation, lower memory
 slot first, flips). ``state.ids`` names the particle in each memory slot; ``state.get``
 and ``state.set`` speak particle ids, so the order is invisible outside the kernels.
-The scratch space is the neighbour list's previous-slot buffers, which the rebuild then
-fills: sorting costs no memory.
+The cell list moves along (same cells, and memory slot k is the k-th entry), so it needs
+no second binning. The scratch space is the neighbour list's previous-slot buffers, which
+the rebuild then fills: sorting costs no memory.
 """
 
 import taichi as ti
@@ -43,6 +44,11 @@ class MemoryOrder:
             p = nl.old_history[i, 0]
             st.radius[i], st.mass[i], st.inertia[i] = p[0], p[1], p[2]
             st.ids[i] = nl.old_partner[i, 0]
+        for i in range(st.n):  # the cell list follows: same cells, and slot k is now k-th in it
+            nl.old_partner[new[i], 0] = nl.cell_of[i]
+        for i in range(st.n):
+            nl.cell_of[i] = nl.old_partner[i, 0]
+            nl.cell_particles[i] = i
         for k in ti.static(range(self.n_walls)):
             for i in range(st.n):
                 nl.old_history[new[i], 0] = self.wall_history[i, k]
