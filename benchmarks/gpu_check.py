@@ -46,6 +46,7 @@ def main(argv=None):
             worst = max(worst, abs(eps / theory.exact_restitution(v, rho, m_eff, c.damping_normal) - 1))
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from paper_cost import dense_system
+    from throughput import kernel_ms
 
     if args.n:
         spec = spec.model_copy(update={"particles": spec.particles.model_copy(update={"count": args.n})})
@@ -62,19 +63,10 @@ def main(argv=None):
     rate = args.steps / (time.perf_counter() - t0)
     rebuilds = eng.nlist.rebuilds - r0
 
-    def ms(f, reps=3):
-        f()
-        ti.sync()
-        t = time.perf_counter()
-        for _ in range(reps):
-            f()
-        ti.sync()
-        return (time.perf_counter() - t) / reps * 1e3
-
     geo = Geometry.of(spec)
     obs = Observer(eng, geo, c.radius, spec.output.profile_bins)
-    sample_ms = ms(lambda: obs.sample(geo.tube_z_lo))
-    rebuild_ms = ms(eng.rebuild)
+    sample_ms = kernel_ms(lambda: obs.sample(geo.tube_z_lo), 3)
+    rebuild_ms = kernel_ms(eng.rebuild, 3)
     n = spec.particles.count
     steps_per_period = 1.0 / spec.vibration.frequency / c.dt
     run_steps = spec.vibration.periods * steps_per_period

@@ -11,7 +11,6 @@ reports the rebuild frequency of the bed and the share of each part.
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,34 +24,24 @@ def main(argv=None):
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from taichi_dem import backend
     backend.init("cpu")
-    import taichi as ti
 
     from taichi_dem.constants import derive
     from taichi_dem.spec import load_spec
-    from throughput import build_bed
+    from throughput import build_bed, kernel_ms
 
     spec = load_spec(ROOT / "registry" / "paper_baseline.json")
     c = derive(spec)
     eng = build_bed(args.n, spec, c)
     eng.step(500)
 
-    def ms(f, reps):
-        f()
-        ti.sync()
-        t0 = time.perf_counter()
-        for _ in range(reps):
-            f()
-        ti.sync()
-        return (time.perf_counter() - t0) / reps * 1e3
-
     r0 = eng.nlist.rebuilds
-    step = ms(lambda: eng.step(1), args.repeats)
+    step = kernel_ms(lambda: eng.step(1), args.repeats)
     every = args.repeats / max(1, eng.nlist.rebuilds - r0)
     # kernels that do not move the particles first; the kicks (which do) last
     parts = {
-        "forces": ms(lambda: eng.forces.compute(c.dt, eng.time), args.repeats),
-        "rebuild": ms(lambda: eng.nlist.rebuild(eng.state.x, eng.state.radius), max(10, args.repeats // 10)),
-        "kicks_drift": ms(lambda: eng.integrator.kicks_drift(0.0, 2), args.repeats),
+        "forces": kernel_ms(lambda: eng.forces.compute(c.dt, eng.time), args.repeats),
+        "rebuild": kernel_ms(eng.rebuild, max(10, args.repeats // 10)),
+        "kicks_drift": kernel_ms(lambda: eng.integrator.kicks_drift(0.0, 2), args.repeats),
     }
     per_step = {"forces": parts["forces"], "kicks_drift": parts["kicks_drift"],
                 "rebuild_amortised": parts["rebuild"] / every}

@@ -48,6 +48,20 @@ def build_bed(n, spec, consts, side_d=BOX_SIDE_D):
     return eng
 
 
+def kernel_ms(f, reps):
+    """Milliseconds per call of ``f`` (after one warm-up call), the device synchronised
+    before the clock starts and stops."""
+    import taichi as ti
+
+    f()
+    ti.sync()
+    t0 = time.perf_counter()
+    for _ in range(reps):
+        f()
+    ti.sync()
+    return (time.perf_counter() - t0) / reps * 1e3
+
+
 def contacts_per_particle(eng):
     """Touching pairs per particle (each pair once)."""
     st = eng.get_state()

@@ -67,6 +67,7 @@ class Observer:
         for k in range(4):
             self.sums[k] = 0.0
         self.contacts[None] = 0
+        self.tube_count[None] = 0
         for i in range(st.n):  # the contacts: integers, so atomics in any order are exact
             touching = 0
             for s in range(count[i]):
@@ -102,7 +103,6 @@ class Observer:
                 self.prof_sum[q] += self.block_profile[b, q]
         self.sums[1] = ti.cast(self.contacts[None], ti.f64)
         self.sums[3] = ti.cast(self.tube_count[None], ti.f64)
-        self.tube_count[None] = 0
 
     def set_tracers(self, ids: np.ndarray) -> None:
         self.tracer_ids = ti.field(ti.i32, len(ids))

@@ -121,12 +121,12 @@ def wall_contact(wall: ti.template(), kind: ti.template(), x: vec3, radius: ti.f
     else:
         rel = vec3(x[0] - wall.point[0], x[1] - wall.point[1], 0.0)
         r2 = rel.norm_sqr()
+        z = x[2] - dz  # the annulus's frame (unused by the cylinder)
         near = True
         if ti.static(kind == CYLINDER):
             reach = wall.radius - radius  # contact where r > reach
             near = reach < 0.0 or r2 > reach * reach
         else:  # ANNULUS: contact only within radius of the (r, z) rectangle
-            z = x[2] - dz
             inner = wall.r_in - radius
             outer = wall.r_out + radius
             near = z > wall.z_lo - radius and z < wall.z_hi + radius and r2 < outer * outer \
@@ -140,7 +140,7 @@ def wall_contact(wall: ti.template(), kind: ti.template(), x: vec3, radius: ti.f
                 delta = radius - (wall.radius - r)
                 en = er
             else:
-                delta, en = _annulus_contact(wall, r, er, x[2] - dz, radius)
+                delta, en = _annulus_contact(wall, r, er, z, radius)
     return delta, en, vel
 
 
