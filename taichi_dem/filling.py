@@ -1,18 +1,28 @@
-"""Initial bed: pour into silo and tube (tube at rest), settle, level, cache (PHYSICS.md §5).
+"""Initial bed: pour into silo and tube (tube at rest), settle, level, measure, cache
+(PHYSICS.md §5).
 
-1. Place ``count * (1 + filling.extra_fraction)`` spheres on a loose staggered lattice
-   (``filling.lattice_spacing`` diameters, seeded jitter; see ``lattice``) filling the
-   free space of silo and tube from the bottom up, and let them fall and settle under
-   gravity.
-2. Level: keep the ``count`` lowest particles. The cut is one plane, so the free
-   surfaces inside and outside the tube are at the same height, as in the paper.
+1. Starting positions, by ``filling.method``:
+   - ``random`` (default): random sequential insertion (``insertion``): seeded uniform
+     positions in the free space of silo and tube above the floor, each accepted only if it
+     overlaps no earlier sphere and no wall, at the dilute solid fraction
+     ``filling.insertion_fraction``; poured under gravity with the run's own contact law;
+   - ``lattice``: a jittered staggered lattice (``lattice``), poured; it collapses in place
+     into a crystal (layers 0.6 d apart), kept for comparison only;
+   - ``file``: the packing in ``filling.file`` (taichi_dem/packing_files.py), validated
+     (inside the walls, overlaps below ``filling.max_overlap`` d, the spec's diameter),
+     then settled.
+   ``count * (1 + filling.extra_fraction)`` spheres are poured when the bed is levelled.
+2. Level (``filling.level``): keep the ``count`` lowest particles. The cut is one plane, so
+   the free surfaces inside and outside the tube are at the same height, as in the paper.
 3. Settle again. "Settled" means the rms particle speed is below
    ``filling.settle_velocity``; not settled within ``filling.max_settle_time`` is an error.
+4. Measure the bed (taichi_dem/bed_metrics.py: bulk packing fraction, layering, Q6,
+   coordination) and the levelled surfaces; kept as ``bed_*`` entries with the state.
 
 The settled state (contact history included) is cached as an .npz keyed by a hash of the
-spec fields that determine it. ``controls.frictionless_silo`` is not among them: the
-control changes the walls only when the vibration starts, so the baseline and control (a)
-start from the same packing.
+spec fields that determine it (and of the packing file's bytes). ``controls.frictionless_silo``
+is not among them: the control changes the walls only when the vibration starts, so the
+baseline and control (a) start from the same packing.
 """
 
 import hashlib
@@ -32,11 +42,17 @@ class FillError(RuntimeError):
     pass
 
 
+FILL_FORMAT = 2  # raise when the filling procedure changes, so older cached packings are not reused
+
+
 def cache_key(spec) -> str:
     data = spec.model_dump(mode="json")
     keep = {k: data[k] for k in ("particles", "material", "friction", "silo", "tube", "filling", "gravity")}
     keep["numerics"] = {k: data["numerics"][k] for k in ("dt_fraction", "skin_fraction", "contact_capacity", "seed")}
     keep["periodic_lateral"] = data["controls"]["periodic_lateral"]
+    keep["fill_format"] = FILL_FORMAT
+    if spec.filling.method == "file":
+        keep["file_sha256"] = hashlib.sha256(Path(spec.filling.file).read_bytes()).hexdigest()
     return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -45,7 +61,7 @@ def default_cache_dir() -> Path:
 
 
 def lattice(spec, geo: Geometry, n: int) -> np.ndarray:
-    """Pouring positions: square layers of spacing s = filling.lattice_spacing d, every
+    """Pouring positions of method lattice: square layers of spacing s = filling.lattice_spacing d, every
     other layer shifted by (s/2, s/2) so that each sphere falls into a hollow of the layer
     below (a simple cubic stack would stand as a frictional column), jittered by up to
     (s - d)/2 per axis (no initial overlaps)."""
@@ -77,6 +93,80 @@ def lattice(spec, geo: Geometry, n: int) -> np.ndarray:
     return x + rng.uniform(-1.0, 1.0, x.shape) * (0.5 * (s - d) * 0.95)
 
 
+def insertion_height(geo: Geometry, volume: float, r: float) -> float:
+    """z up to which ``volume`` fills the cross-section open to sphere centres (radius ``r``
+    clear of the side wall and of the tube wall) from the floor [m]."""
+    side = (2 * geo.half_width) ** 2 if geo.periodic else math.pi * (geo.silo_radius - r) ** 2
+    wall = math.pi * ((geo.tube_r_out + r) ** 2 - max(geo.tube_r_in - r, 0.0) ** 2)
+    below = (geo.tube_z_lo - r - geo.bottom) * side
+    if volume <= below:
+        return geo.bottom + volume / side
+    return geo.tube_z_lo - r + (volume - below) / (side - wall)
+
+
+def clear_of_walls(p: np.ndarray, geo: Geometry, r: float) -> np.ndarray:
+    """Mask of centres ``p`` (k, 3) whose sphere touches neither the silo nor the tube."""
+    rr = np.hypot(p[:, 0], p[:, 1])
+    ok = p[:, 2] >= geo.bottom + r
+    if not geo.periodic:
+        ok &= rr <= geo.silo_radius - r
+    gap_r = np.clip(rr, geo.tube_r_in, geo.tube_r_out) - rr
+    gap_z = np.clip(p[:, 2], geo.tube_z_lo, geo.tube_z_hi) - p[:, 2]
+    return ok & (np.hypot(gap_r, gap_z) >= r)
+
+
+def insertion(spec, geo: Geometry, n: int) -> np.ndarray:
+    """Random sequential insertion of ``n`` spheres (seeded by numerics.seed) into the free
+    space from the floor up to the height where they make solid fraction
+    filling.insertion_fraction of the volume open to their centres: candidates are drawn uniformly and each is kept only if it
+    overlaps no wall and no sphere kept before it. Candidates come in batches: a k-d tree of
+    the kept spheres screens a batch, then the batch's own pairs are resolved in draw order,
+    which keeps exactly the spheres one-by-one insertion would keep."""
+    from scipy.spatial import cKDTree
+
+    d = spec.particles.diameter
+    r = 0.5 * d
+    volume = n * math.pi * d**3 / 6.0 / spec.filling.insertion_fraction
+    z_top = insertion_height(geo, volume, r) + r
+    if z_top > geo.top - d:
+        raise FillError(f"silo.height: inserting {n} particles at solid fraction "
+                        f"{spec.filling.insertion_fraction} needs z up to {z_top:.4g} m, above the domain "
+                        f"top {geo.top:.4g} m; raise silo.height or filling.insertion_fraction")
+    reach = geo.lateral_reach
+    side = 2 * geo.half_width
+    box = (side, side, 4 * (geo.top - geo.bottom)) if geo.periodic else None
+
+    def tree_of(p):  # periodic x, y: the tree wants coordinates in [0, side)
+        if box is None:
+            return cKDTree(p), p
+        q = p - np.array([-reach, -reach, geo.bottom])
+        q[:, :2] = np.mod(q[:, :2], side)
+        return cKDTree(q, boxsize=box), q
+
+    rng = np.random.default_rng(spec.numerics.seed)
+    kept = np.empty((0, 3))
+    tries, batch = 0, max(2000, n // 20)
+    while len(kept) < n:
+        if tries > 200 * n:
+            raise FillError(f"filling.insertion_fraction: could not insert {n} particles at solid fraction "
+                            f"{spec.filling.insertion_fraction} (placed {len(kept)}); lower it")
+        cand = rng.uniform((-reach, -reach, geo.bottom + r), (reach, reach, z_top), (batch, 3))
+        tries += batch
+        cand = cand[clear_of_walls(cand, geo, r)]
+        if len(kept):
+            tree, _ = tree_of(kept)
+            _, q = tree_of(cand)
+            dist, _ = tree.query(q, k=1, distance_upper_bound=d)
+            cand = cand[dist >= d]
+        own, _ = tree_of(cand)
+        ok = np.ones(len(cand), bool)
+        for i, j in sorted(own.query_pairs(d)):  # i < j: the earlier draw wins
+            if ok[i]:
+                ok[j] = False
+        kept = np.concatenate([kept, cand[ok][: n - len(kept)]])
+    return kept
+
+
 def settle(engine, spec, label: str, progress=None) -> None:
     fill = spec.filling
     chunk = max(1, int(round(0.002 / engine.dt)))  # 2 ms of simulated time
@@ -94,8 +184,33 @@ def settle(engine, spec, label: str, progress=None) -> None:
                             f"(rms speed {rms:.3g} m/s > filling.settle_velocity {fill.settle_velocity} m/s)")
 
 
+def starting_positions(spec, geo: Geometry, n: int, progress=None) -> np.ndarray:
+    """Positions to pour or settle from, by filling.method (module docstring)."""
+    method = spec.filling.method
+    if method == "lattice":
+        return lattice(spec, geo, n)
+    if method == "random":
+        if progress:
+            progress(f"inserting {n} particles at random (solid fraction {spec.filling.insertion_fraction})")
+        return insertion(spec, geo, n)
+    from .packing_files import PackingError, read_packing, validate_packing
+
+    fill_spec = spec.filling
+    try:
+        x, radius = read_packing(fill_spec.file, fill_spec.file_format)
+        if fill_spec.level and len(x) < spec.particles.count:
+            raise PackingError(f"{fill_spec.file}: holds {len(x)} particles, fewer than particles.count "
+                               f"= {spec.particles.count}")
+        validate_packing(x, radius, geo, spec.particles.diameter, len(x) if fill_spec.level else spec.particles.count,
+                         fill_spec.max_overlap, source=fill_spec.file)
+    except PackingError as err:
+        raise FillError(f"filling.file: {err}") from None
+    return x  # Engine.set_state wraps periodic axes into the cell
+
+
 def fill(spec, cache_dir: Path | None = None, progress=None) -> dict:
-    """The settled, levelled initial state of ``spec`` (an Engine.get_state dict)."""
+    """The settled, levelled initial state of ``spec`` (an Engine.get_state dict, plus the
+    bed's measures as 0-d ``bed_*`` arrays)."""
     cache_dir = Path(cache_dir or default_cache_dir())
     path = cache_dir / f"fill-{cache_key(spec)}.npz"
     if path.exists():
@@ -104,16 +219,42 @@ def fill(spec, cache_dir: Path | None = None, progress=None) -> dict:
     consts = derive(spec)
     geo = Geometry.of(spec)
     n = spec.particles.count
-    n_pour = int(math.ceil(n * (1.0 + spec.filling.extra_fraction)))
+    level = spec.filling.level
+    if spec.filling.method == "file":
+        x0 = starting_positions(spec, geo, n, progress)
+        n_pour = len(x0)
+    else:
+        n_pour = int(math.ceil(n * (1.0 + spec.filling.extra_fraction))) if level else n
+        x0 = starting_positions(spec, geo, n_pour, progress)
     pour = build_engine(spec, n_pour, vibrating=False, consts=consts)
-    pour.set_state(lattice(spec, geo, n_pour), consts=consts)
-    settle(pour, spec, "pouring", progress)
-    st = pour.get_state()
-    keep = np.sort(np.argsort(st["x"][:, 2], kind="stable")[:n])
-    bed = build_engine(spec, n, vibrating=False, consts=consts)
-    bed.set_state(st["x"][keep], st["v"][keep], st["w"][keep], consts=consts)
-    settle(bed, spec, "levelling", progress)
-    state = bed.get_state()
+    pour.set_state(x0, consts=consts)
+    settle(pour, spec, "pouring" if spec.filling.method != "file" else "settling the file's packing", progress)
+    bed = pour
+    if level and n_pour > n:
+        st = pour.get_state()
+        keep = np.sort(np.argsort(st["x"][:, 2], kind="stable")[:n])
+        bed = build_engine(spec, n, vibrating=False, consts=consts)
+        bed.set_state(st["x"][keep], st["v"][keep], st["w"][keep], consts=consts)
+        settle(bed, spec, "levelling", progress)
+    state = {**bed.get_state(), **measure_bed(bed, spec, geo, consts)}
+    if progress:
+        progress("bed: " + ", ".join(f"{k[4:]} {float(v):.4g}" for k, v in state.items() if k.startswith("bed_")))
     cache_dir.mkdir(parents=True, exist_ok=True)
     save_arrays(path, state)
     return state
+
+
+def measure_bed(engine, spec, geo: Geometry, consts) -> dict:
+    """The settled bed's surfaces (as the run's observables define them) and bulk measures
+    (taichi_dem/bed_metrics.py), as 0-d arrays named bed_*."""
+    from .bed_metrics import measure
+    from .observables import Observer
+
+    obs = Observer(engine, geo, consts.radius, spec.profile_bin_count()).sample(geo.tube_z_lo)
+    out = {"surface_inside_m": obs["column_height"], "surface_outside_m": obs["bed_height"]}
+    x = engine.get_state()["x"]
+    try:
+        out.update(measure(x, geo, spec.particles.diameter, obs["bed_height"]))
+    except ValueError:  # too shallow below the tube for bulk measures: surfaces only
+        pass
+    return {f"bed_{k}": np.asarray(v) for k, v in out.items()}

@@ -1,17 +1,21 @@
 """Observables of the capillarity system, reduced on the device (PHYSICS.md §7).
 
-Per sample: z-histograms of the particles inside the tube (r < r_in, above the tube's
-lower end) and outside it (r > r_out), kinetic energy, contact count, mean vertical
-velocity in the tube, and sums for the radial profile of v_z against (r/r_in)^2 in equal-
-area bins spanning the disc that centres can reach, r <= r_in - R. Only these small arrays
-move to the host. The reduction is parallel and still bitwise reproducible: counts are
+Per sample: z-histograms of the particles in the tube's core cylinder (r < r_in, at any
+height, so the column's surface is defined even when it sinks below the tube's lower end)
+and outside the tube (r > r_out), kinetic energy, contact count, mean vertical velocity of
+the particles inside the tube (r < r_in, above its lower end), and sums for the radial
+profile of their v_z in equal-width bins of r, each at least one diameter wide, spanning the
+disc that centres can reach, r <= r_in - R. Only these small arrays move to the host. The reduction is parallel and still bitwise reproducible: counts are
 integers (atomics in any order are exact), and the floating-point sums are taken by fixed
 blocks of particles, each summed in slot order, then over the blocks in order.
 
 Free-surface height of a region (inside / outside the tube): with n_layer the number of
 spheres in one close-packed monolayer of the region's cross-section (packing fraction
 0.9069 in 2-D), the surface is the z below which all but n_layer/2 of the region's
-particles lie, plus one radius. A few grains thrown up cannot move it.
+particles lie, plus one radius. A few grains thrown up cannot move it. The column's
+region reaches below the tube's end: while the column stands above the end this changes
+nothing (only the top of the region sets the surface); when it sinks below, the column
+height is the surface of the bed under the tube, never undefined.
 """
 
 import math
@@ -36,8 +40,9 @@ class Observer:
         self.dz = 0.25 * radius
         self.nz = int(math.ceil((geo.top - self.z0) / self.dz)) + 1
         self.nbins = profile_bins
-        self.r2_max = ((geo.tube_r_in - radius) / geo.tube_r_in) ** 2  # reachable (r/r_in)^2
-        self.r2_centres = (np.arange(profile_bins) + 0.5) / profile_bins * self.r2_max
+        self.r_max = geo.tube_r_in - radius  # reachable by centres
+        edges = np.linspace(0.0, self.r_max, profile_bins + 1) / geo.tube_r_in
+        self.r2_centres = 0.5 * (edges[:-1] ** 2 + edges[1:] ** 2)  # area-weighted centre of each bin
         self.hist_in = ti.field(ti.i32, self.nz)
         self.hist_out = ti.field(ti.i32, self.nz)
         self.sums = ti.field(ti.f64, 4)  # kinetic energy, contacts, sum v_z in tube, n in tube
@@ -85,11 +90,12 @@ class Observer:
                 ke += 0.5 * mass[i] * vi.norm_sqr() + 0.5 * inertia[i] * w[i].norm_sqr()
                 r = ti.sqrt(p[0] * p[0] + p[1] * p[1])
                 kz = ti.min(ti.max(ti.cast(ti.floor((p[2] - self.z0) / self.dz), ti.i32), 0), self.nz - 1)
-                if r < r_in and p[2] >= tube_lo:
+                if r < r_in:
                     ti.atomic_add(self.hist_in[kz], 1)
+                if r < r_in and p[2] >= tube_lo:
                     ti.atomic_add(self.tube_count[None], 1)
                     vz += vi[2]
-                    m = ti.min(ti.cast(ti.floor((r / r_in) ** 2 / self.r2_max * nbins), ti.i32), nbins - 1)
+                    m = ti.min(ti.cast(ti.floor(r / self.r_max * nbins), ti.i32), nbins - 1)
                     self.block_profile[b, m] += vi[2]
                     ti.atomic_add(self.prof_count[m], 1)
                 elif r > r_out:
@@ -105,9 +111,13 @@ class Observer:
         self.sums[3] = ti.cast(self.tube_count[None], ti.f64)
 
     def set_tracers(self, ids: np.ndarray) -> None:
-        self.tracer_ids = ti.field(ti.i32, len(ids))
-        self.tracer_ids.from_numpy(np.asarray(ids, dtype=np.int32))
-        self.tracer_xv = ti.Vector.field(6, ti.f64, len(ids))
+        """Particle ids to gather (a negative id gathers particle 0; the caller masks it).
+        The fields are made on the first call; later calls (a new set) only fill them."""
+        ids = np.maximum(np.asarray(ids, dtype=np.int32), 0)
+        if not hasattr(self, "tracer_ids"):
+            self.tracer_ids = ti.field(ti.i32, len(ids))
+            self.tracer_xv = ti.Vector.field(6, ti.f64, len(ids))
+        self.tracer_ids.from_numpy(ids)
 
     @ti.kernel
     def _gather_tracers(self):
@@ -160,14 +170,18 @@ class Observer:
         self.prof_count.from_numpy(st["prof_count"])
 
 
-def choose_tracers(x: np.ndarray, geo, count: int, column_top: float, diameter: float) -> np.ndarray:
+def choose_tracers(x: np.ndarray, geo, count: int, z_lo: float, column_top: float, diameter: float,
+                   exclude=()) -> np.ndarray:
     """Ids of ``count`` particles near the tube axis (r < r_in/2) at heights evenly spaced
-    from the tube's lower end to the column top (bottom, middle and top included)."""
+    from the tube's lower end ``z_lo`` to the column top (bottom, middle and top included),
+    none of them in ``exclude``."""
     r = np.hypot(x[:, 0], x[:, 1])
-    cand = np.nonzero((r < 0.5 * geo.tube_r_in) & (x[:, 2] > geo.tube_z_lo))[0]
+    cand = np.nonzero((r < 0.5 * geo.tube_r_in) & (x[:, 2] > z_lo))[0]
+    cand = cand[~np.isin(cand, np.asarray(exclude, dtype=np.int64))]
     if cand.size < count:
         raise ValueError("too few particles inside the tube to choose tracers")
-    targets = np.linspace(geo.tube_z_lo + diameter, column_top - diameter, count)
+    top = max(column_top - diameter, z_lo + 2 * diameter)
+    targets = np.linspace(z_lo + diameter, top, count)
     chosen = []
     for zt in targets:
         order = cand[np.argsort(np.abs(x[cand, 2] - zt) + 1e-9 * r[cand])]
@@ -175,4 +189,49 @@ def choose_tracers(x: np.ndarray, geo, count: int, column_top: float, diameter: 
     return np.array(chosen, dtype=np.int64)
 
 
-__all__ = ["Observer", "choose_tracers", "vec3"]
+class TracerSets:
+    """Tracer sets chosen at the start of the periods ``output.tracer_periods``, each of
+    ``output.tracers`` particles spanning the column at that moment (``choose_tracers``).
+    Slots of sets not chosen yet hold id -1 (their records are NaN)."""
+
+    def __init__(self, spec, sched, geo, diameter: float):
+        self.geo, self.diameter, self.count = geo, diameter, spec.output.tracers
+        self.periods = np.asarray(spec.output.tracer_periods, dtype=np.float64)
+        self.samples = np.round(self.periods * sched.samples_per_period).astype(np.int64)
+        self.size = self.count * len(self.periods)
+        self.ids = np.full(self.size, -1, dtype=np.int64)
+        self.z0 = np.full(self.size, np.nan)
+
+    @property
+    def gather_ids(self) -> np.ndarray:
+        return self.ids
+
+    def choose_due(self, k: int, x, z_lo: float, column_top: float) -> bool:
+        """Choose every set due at sample ``k``; ``x`` is the positions by id, or a callable
+        giving them (called only when a set is due). True when a set was chosen."""
+        due = np.nonzero(self.samples == k)[0]
+        if due.size == 0:
+            return False
+        x = x() if callable(x) else x
+        for s in due:
+            ids = choose_tracers(x, self.geo, self.count, z_lo, column_top, self.diameter,
+                                 exclude=self.ids[self.ids >= 0])
+            self.ids[s * self.count:(s + 1) * self.count] = ids
+            self.z0[s * self.count:(s + 1) * self.count] = x[ids, 2]
+        return True
+
+    def static(self) -> dict:
+        """The tracers file's per-tracer variables."""
+        return {"tracer_id": self.ids, "tracer_z0": self.z0,
+                "tracer_set": np.repeat(np.arange(len(self.periods)), self.count),
+                "tracer_period": np.repeat(self.periods, self.count)}
+
+    def state(self) -> dict:
+        return {"tracer_ids": self.ids, "tracer_z0": self.z0}
+
+    def restore(self, st: dict) -> None:
+        self.ids = np.asarray(st["tracer_ids"], dtype=np.int64).copy()
+        self.z0 = np.asarray(st["tracer_z0"], dtype=np.float64).copy()
+
+
+__all__ = ["Observer", "TracerSets", "choose_tracers", "vec3"]

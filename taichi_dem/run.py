@@ -97,9 +97,10 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
     arch = args.arch or spec.numerics.arch
     device = backend.init(arch, args.threads or spec.numerics.cpu_threads)
     from .constants import derive
+    from .drive import Drive
     from .filling import FillError, fill
     from .neighbors import ContactOverflowError, DomainError
-    from .observables import Observer, choose_tracers
+    from .observables import Observer, TracerSets
     from .observables import __doc__ as observables_doc
     from .system import Geometry, build_engine, set_vibration
     from .writers import open_outputs
@@ -112,38 +113,43 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
         update={"dt_fraction": consts0.t_col / sched.dt})}))
     geo = Geometry.of(spec)
     vib = spec.vibration
-    omega = 2.0 * math.pi * vib.frequency
+    drive = Drive.of(vib)
     write_status(run_dir, "running", device=device, phase="filling")
     log = (lambda msg: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     try:
         ckpt = load_checkpoint(run_dir) if resuming else None
         engine = build_engine(spec, consts=consts)
-        observer = Observer(engine, geo, consts.radius, spec.output.profile_bins)
+        bins = spec.profile_bin_count()
+        observer = Observer(engine, geo, consts.radius, bins)
+        tracers = TracerSets(spec, sched, geo, 2 * consts.radius)
+        bed = {}
         if ckpt is None:
             start = fill(spec, args.cache, progress=log)
+            bed = {k: float(v) for k, v in start.items() if k.startswith("bed_")}
             start = {**start, "steps": np.int64(0), "last_rebuild": np.int64(0)}
             engine.restore(start)
             set_vibration(engine, spec, consts, on=True)
             engine.refresh_forces()
             first = observer.sample(geo.tube_z_lo)
-            tracer_ids = choose_tracers(start["x"], geo, spec.output.tracers, first["column_height"], 2 * consts.radius)
+            observer.take_profile()  # the sample that chose the tracers is not a profile sample
+            tracers.choose_due(0, start["x"], geo.tube_z_lo, first["column_height"])
             k0 = 0
         else:
             set_vibration(engine, spec, consts, on=True)
             engine.restore(ckpt)
             observer.restore_profile(ckpt)
-            tracer_ids = ckpt["tracer_ids"]
+            tracers.restore(ckpt)
             k0 = int(ckpt["sample"])
-        observer.set_tracers(tracer_ids)
+        observer.set_tracers(tracers.gather_ids)
         attrs = {"title": f"taichi_dem run {spec.name}", "Conventions": "CF-1.8",
                  "observables": observables_doc, "period_s": 1.0 / vib.frequency, "dt_s": consts.dt,
                  "tube_inner_radius_m": geo.tube_r_in, "tube_outer_radius_m": geo.tube_r_out,
-                 "lateral_reach_m": geo.lateral_reach,
-                 "vibration_amplitude_m": vib.amplitude, "vibration_frequency_Hz": vib.frequency}
-        files = open_outputs(run_dir, len(tracer_ids), spec.output.profile_bins, engine.n, attrs)
+                 "lateral_reach_m": geo.lateral_reach, "regime": spec.regime(),
+                 "filling_method": spec.filling.method, "vibration_start": vib.start,
+                 "vibration_amplitude_m": vib.amplitude, "vibration_frequency_Hz": vib.frequency, **bed}
+        files = open_outputs(run_dir, tracers.size, bins, engine.n, attrs)
         if ckpt is None:
-            files["tracers"].write_static(tracer=np.arange(len(tracer_ids)), tracer_id=tracer_ids,
-                                          tracer_z0=start["x"][tracer_ids, 2])
+            files["tracers"].write_static(tracer=np.arange(tracers.size), **tracers.static())
             files["profiles"].write_static(r2=observer.r2_centres)
             files["snapshots"].write_static(particle=np.arange(engine.n), radius=engine.state.get()["radius"])
         else:  # drop whatever was written after the checkpoint
@@ -154,10 +160,11 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
 
         def record(k):
             t = engine.time
-            tube_lo = geo.tube_z_lo + vib.amplitude * math.sin(omega * t)
+            tube_lo = geo.tube_z_lo + drive.offset(t)
             obs = observer.sample(tube_lo)
-            files["timeseries"].append(time=t, tube_z=tube_lo, tube_vz=vib.amplitude * omega * math.cos(omega * t), **obs)
+            files["timeseries"].append(time=t, tube_z=tube_lo, tube_vz=drive.velocity(t), **obs)
             xv = observer.tracers()
+            xv[tracers.gather_ids < 0] = np.nan  # sets not chosen yet
             files["tracers"].append(time=t, **{k: xv[:, c] for c, k in enumerate(("x", "y", "z", "vx", "vy", "vz"))})
             return obs
 
@@ -167,7 +174,7 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
                                       vx=st["v"][:, 0], vy=st["v"][:, 1], vz=st["v"][:, 2])
 
         if ckpt is None:
-            record(0)
+            obs = record(0)
             snapshot()
         write_status(run_dir, "running", device=device, phase="vibrating")
         bar = tqdm(total=sched.total, initial=k0, unit="sample", disable=args.quiet, file=sys.stderr,
@@ -175,6 +182,10 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
         t_wall, s_wall = time.perf_counter(), engine.steps
         for k in range(k0 + 1, sched.total + 1):
             engine.step(sched.per_sample)
+            if tracers.choose_due(k, lambda: engine.get_state()["x"], geo.tube_z_lo + drive.offset(engine.time),
+                                  obs["column_height"]):
+                observer.set_tracers(tracers.gather_ids)
+                files["tracers"].write_static(**tracers.static())
             obs = record(k)
             if k % sched.samples_per_period == 0:
                 mean_vz, count = observer.take_profile()
@@ -184,7 +195,7 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
                 snapshot()
             if k % sched.checkpoint_every == 0 and k < sched.total:
                 save_checkpoint(run_dir, {**engine.get_state(), **observer.profile_state(),
-                                          "tracer_ids": tracer_ids, "sample": np.int64(k),
+                                          **tracers.state(), "sample": np.int64(k),
                                           "snapshots": np.int64(len(files["snapshots"]))})
             if k % sched.samples_per_period == 0:
                 write_status(run_dir, "running", device=device, phase="vibrating", progress=k / sched.total)
@@ -193,7 +204,14 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
                                 f"t = {engine.time:.4f} s, {rate:.0f} steps/s, rise {obs['capillary_rise'] * 1e3:.2f} mm")
             bar.update(1)
         bar.close()
-    except (DomainError, ContactOverflowError, FillError) as err:
+    except DomainError as err:
+        err = (f"{err}. The domain reaches z = {geo.top:.4g} m (silo.bottom + silo.height) and the tube's top "
+               f"z = {geo.tube_z_hi:.4g} m at rest (tube.bottom + tube.length): raise silo.height, and "
+               f"tube.length if the column reached the tube's top")
+        write_status(run_dir, "failed", device=device, reason=err)
+        print(f"error: run failed: {err}", file=sys.stderr)
+        return 1
+    except (ContactOverflowError, FillError) as err:
         write_status(run_dir, "failed", device=device, reason=str(err))
         print(f"error: run failed: {err}", file=sys.stderr)
         return 1
@@ -208,7 +226,8 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
         write_status(run_dir, "failed", device=device, reason=reason)
         print(f"error: run failed: {reason}", file=sys.stderr)
         return 1
-    write_status(run_dir, "complete", device=device, steps=engine.steps, simulated_time=engine.time)
+    write_status(run_dir, "complete", device=device, steps=engine.steps, simulated_time=engine.time,
+                 regime=spec.regime())
     return 0
 
 

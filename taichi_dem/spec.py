@@ -15,7 +15,23 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from .drive import Drive
 from .geometry import Geometry
+
+IMMERSION_DIAMETERS = 3  # the bed top must stay this many diameters above the tube's end
+THROW_FACTOR = 2.0  # grains were seen to leave the column at 1.7 x the tube's peak speed
+
+
+def thrown_height(drive: Drive, gravity: float, d: float) -> float:
+    """Height a grain thrown up at THROW_FACTOR x the tube's peak speed reaches (at least 4 d)."""
+    if gravity <= 0.0:
+        return 4 * d
+    return max(4 * d, (THROW_FACTOR * drive.peak_speed) ** 2 / (2.0 * gravity))
+
+
+def max_profile_bins(geo: Geometry, d: float) -> int:
+    """Radial-profile bins of at least one diameter across the disc centres reach, r <= r_in - d/2."""
+    return max(1, int((geo.tube_r_in - 0.5 * d) // d))
 
 Positive = Field(gt=0)
 
@@ -100,38 +116,78 @@ class Tube(_Strict):
     wall_thickness: float = Field(gt=0, description="wall thickness [m]")
     bottom: float = Field(default=0.0, description="z of the lower end at t = 0 [m]")
     length: float = Field(gt=0, description="length of the tube [m]")
+    may_leave_bed: bool = Field(
+        default=False,
+        description="allow a bed whose estimated top is less than IMMERSION_DIAMETERS above the tube's "
+                    "lower end at the top of its stroke (the shallow regime, not the paper's)",
+    )
 
 
 class Vibration(_Strict):
-    """z_tube(t) = bottom + amplitude sin(2 pi frequency t)."""
+    """The tube's drive (taichi_dem/drive.py): z_tube(t) = bottom + A sin(2 pi f t) (Eq. 8,
+    ``start = "sine"``), or from rest at its lowest position, or with the amplitude ramped."""
 
     amplitude: float = Field(ge=0, description="amplitude A [m]")
     frequency: float = Field(gt=0, description="frequency f [Hz]")
     periods: float = Field(gt=0, description="duration of the run in periods T = 1/f")
+    start: Literal["sine", "rest_lowest", "ramp"] = Field(
+        default="sine",
+        description="sine: z = A sin(wt) (Eq. 8; the tube leaves z = 0 at speed A w); rest_lowest: "
+                    "z = A (1 - cos wt) (at rest at its lowest position, z = 0, at t = 0); ramp: "
+                    "z = A min(1, t / (ramp_periods T)) sin(wt) (from rest, amplitude ramped)",
+    )
+    ramp_periods: float = Field(default=1.0, gt=0, description="periods over which start = ramp grows the amplitude to A")
 
 
 class Controls(_Strict):
     """The source's two control experiments (PHYSICS.md §5), as toggles."""
 
-    frictionless_silo: bool = Field(default=False, description="no sliding or rolling friction on the silo's side wall and bottom")
+    frictionless_silo: Literal["none", "side", "floor", "both"] = Field(
+        default="none",
+        description="no sliding or rolling friction on the silo's side wall, its floor, or both "
+                    "(control a; true means both, false none)",
+    )
     periodic_lateral: bool = Field(default=False, description="periodic x, y boundaries (square cell of the silo's area) instead of the side wall")
+
+    @field_validator("frictionless_silo", mode="before")
+    @classmethod
+    def _frictionless_bool(cls, value):
+        return {True: "both", False: "none"}.get(value, value) if isinstance(value, bool) else value
 
 
 class Filling(_Strict):
-    """Pouring and levelling of the initial bed (tube at rest)."""
+    """The initial bed (tube at rest; taichi_dem/filling.py)."""
 
+    method: Literal["random", "lattice", "file"] = Field(
+        default="random",
+        description="random: random sequential insertion at insertion_fraction, poured; lattice: a "
+                    "jittered staggered lattice, poured (settles into a crystal); file: the packing in "
+                    "filling.file, settled",
+    )
+    insertion_fraction: float = Field(default=0.3, gt=0, le=0.35, description="solid fraction of the random insertion before pouring")
     extra_fraction: float = Field(default=0.15, ge=0, le=2, description="extra particles poured, then removed from the top to level the bed")
-    lattice_spacing: float = Field(default=1.1, ge=1.0, le=2.0, description="spacing of the pouring lattice in diameters")
+    lattice_spacing: float = Field(default=1.1, ge=1.0, le=2.0, description="spacing of the pouring lattice in diameters (method lattice)")
+    file: str | None = Field(default=None, description="packing file of method file: a run's snapshots.nc (last snapshot), a CSV (x,y,z,radius) or a LAMMPS data file (atom_style sphere)")
+    file_format: Literal["auto", "netcdf", "csv", "lammps"] = Field(default="auto", description="format of filling.file (auto: by its suffix)")
+    max_overlap: float = Field(default=0.05, gt=0, le=0.5, description="largest overlap allowed in filling.file, as a fraction of the diameter")
+    level: bool = Field(default=True, description="level the bed: keep the particles.count lowest (a file may then hold more)")
     settle_velocity: float = Field(default=0.005, gt=0, description="settled when the rms particle speed is below this [m/s]")
     max_settle_time: float = Field(default=1.0, gt=0, description="give up settling after this simulated time [s]")
+
+    @model_validator(mode="after")
+    def _file_given(self):
+        if self.method == "file" and not self.file:
+            raise ValueError("filling.file: required with filling.method = file")
+        return self
 
 
 class Output(_Strict):
     """What the run records (PHYSICS.md §7 observables)."""
 
     samples_per_period: int = Field(default=50, ge=50, description="time-series samples per period")
-    profile_bins: int = Field(default=10, ge=2, description="bins in (r/R_tube)^2 of the radial profiles")
-    tracers: int = Field(default=5, ge=3, description="tracer particles in the tube, bottom to top")
+    profile_bins: int | None = Field(default=None, ge=1, description="equal-width bins in r of the radial profiles, each at least one diameter wide (None: as many as fit)")
+    tracers: int = Field(default=5, ge=3, description="tracer particles per tracer set, bottom to top of the column")
+    tracer_periods: list[float] = Field(default=[0.0], min_length=1, description="periods at whose start a tracer set is chosen across the column")
     snapshot_every_periods: float = Field(default=5.0, gt=0, description="full snapshots every this many periods (and at the end)")
     checkpoint_every_periods: float = Field(default=1.0, gt=0, description="checkpoints every this many periods")
 
@@ -170,12 +226,43 @@ class RunSpec(_Strict):
             if level < self.tube.bottom + 2 * d:
                 raise ValueError(f"particles.count: the bed (estimated top z = {level:g} m at solid "
                                  f"fraction 0.6) does not reach the tube's lower end (z = {self.tube.bottom:g} m)")
-            if self.vibration is not None and self.tube.bottom - self.vibration.amplitude < self.silo.bottom + d:
-                raise ValueError("vibration.amplitude: at its lowest the tube would come within one "
-                                 "particle diameter of the silo bottom")
-            if self.vibration is not None and geo.top < level + self.vibration.amplitude + 4 * d:
-                raise ValueError("silo.height: the domain must reach above the bed top plus the amplitude")
+            bins = self.output.profile_bins
+            fit = max_profile_bins(geo, d)
+            if bins is not None and bins > fit:
+                raise ValueError(f"output.profile_bins: {bins} bins would be narrower than one diameter; "
+                                 f"at most {fit} fit in the tube")
+            if self.vibration is not None:
+                self._drive_fits(geo, level, d)
         return self
+
+    def _drive_fits(self, geo: Geometry, level: float, d: float) -> None:
+        drive = Drive.of(self.vibration)
+        if self.tube.bottom - drive.lowest < self.silo.bottom + d:
+            raise ValueError("vibration.amplitude: at its lowest the tube would come within one "
+                             "particle diameter of the silo bottom")
+        top_of_stroke = self.tube.bottom + drive.highest
+        if not self.tube.may_leave_bed and level < top_of_stroke + IMMERSION_DIAMETERS * d:
+            raise ValueError(f"particles.count: the bed (estimated top z = {level:.4g} m) is not "
+                             f"{IMMERSION_DIAMETERS} diameters above the tube's lower end at the top of its "
+                             f"stroke (z = {top_of_stroke:.4g} m), so the tube would leave the bed; add "
+                             f"particles, or set tube.may_leave_bed = true for the shallow regime")
+        need = level + drive.highest + thrown_height(drive, self.gravity, d)
+        if geo.top < need:
+            raise ValueError(f"silo.height: the domain top (z = {geo.top:.4g} m) must reach z = {need:.4g} m: "
+                             f"the bed top plus the stroke plus the height a grain thrown up at "
+                             f"{THROW_FACTOR:g} x the tube's peak speed reaches")
+        if any(p >= self.vibration.periods for p in self.output.tracer_periods):
+            raise ValueError("output.tracer_periods: every tracer set must be chosen before the run ends")
+
+    def profile_bin_count(self) -> int:
+        """Bins of the radial profiles: output.profile_bins, or as many as fit."""
+        return self.output.profile_bins or max_profile_bins(Geometry.of(self), self.particles.diameter)
+
+    def regime(self) -> str:
+        """'deep' when the bed top stays above the tube's end at the top of its stroke, else 'shallow'."""
+        top_of_stroke = self.tube.bottom + Drive.of(self.vibration).highest
+        deep = self.estimated_bed_top() >= top_of_stroke + IMMERSION_DIAMETERS * self.particles.diameter
+        return "deep" if deep else "shallow"
 
     def estimated_bed_top(self) -> float:
         """z of the bed top for the particle count at solid fraction 0.6 (PHYSICS.md §5)."""

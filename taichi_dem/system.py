@@ -2,13 +2,13 @@
 
 Walls, in order: the silo bottom (plane), the silo side (cylinder; absent with
 ``controls.periodic_lateral``, where x and y wrap on a square of the silo's area), the tube
-(solid annulus, vibrated). ``controls.frictionless_silo`` sets sliding and rolling friction
-of the bottom and the side to zero; the tube keeps the particle-wall coefficients.
+(solid annulus, vibrated by taichi_dem/drive.py). ``controls.frictionless_silo`` sets sliding
+and rolling friction of the side wall, the floor or both to zero; the tube keeps the
+particle-wall coefficients.
 """
 
-import math
-
 from .constants import Constants, derive
+from .drive import Drive
 from .engine import Engine
 from .geometry import Geometry
 from .spec import RunSpec
@@ -17,15 +17,16 @@ from .walls import AnnulusWall, CylinderWall, PlaneWall
 
 def walls(spec: RunSpec, consts: Constants, geo: Geometry, vibrating: bool) -> list:
     """The walls of the system; the tube moves only when ``vibrating``."""
-    silo_mu = (0.0, 0.0) if spec.controls.frictionless_silo else (consts.mu_s_pw, consts.mu_r_pw)
-    out = [PlaneWall((0.0, 0.0, geo.bottom), (0.0, 0.0, 1.0), *silo_mu)]
+    frictional = (consts.mu_s_pw, consts.mu_r_pw)
+    off = spec.controls.frictionless_silo
+    floor_mu = (0.0, 0.0) if vibrating and off in ("floor", "both") else frictional
+    side_mu = (0.0, 0.0) if vibrating and off in ("side", "both") else frictional
+    out = [PlaneWall((0.0, 0.0, geo.bottom), (0.0, 0.0, 1.0), *floor_mu)]
     if not geo.periodic:
-        out.append(CylinderWall((0.0, 0.0), geo.silo_radius, *silo_mu))
-    vib = spec.vibration
+        out.append(CylinderWall((0.0, 0.0), geo.silo_radius, *side_mu))
+    drive = Drive.of(spec.vibration) if vibrating else Drive()
     out.append(AnnulusWall((0.0, 0.0), geo.tube_r_in, geo.tube_r_out, geo.tube_z_lo, geo.tube_z_hi,
-                           consts.mu_s_pw, consts.mu_r_pw,
-                           amp=vib.amplitude if vibrating else 0.0,
-                           omega=2.0 * math.pi * vib.frequency if vibrating else 0.0))
+                           consts.mu_s_pw, consts.mu_r_pw, drive=drive))
     return out
 
 

@@ -12,8 +12,8 @@ and the wall's velocity there. Kinds:
   [z_lo, z_hi] in the particle's (r, z) half-plane gives the inner face, the outer face,
   the lower and upper rims and their edges with one formula.
 
-Every wall may move along z as dz(t) = amp sin(omega t) (the tube's vibration); its
-velocity v_z(t) = amp omega cos(omega t) enters the contact law.
+Every wall may move along z by the drive law of taichi_dem/drive.py (the tube's vibration:
+amp = a_sin, amp_cos = a_cos, omega, t_ramp); its velocity enters the contact law.
 """
 
 import math
@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import taichi as ti
 
 from .contact_law import vec3
+from .drive import Drive
 
 PLANE, CYLINDER, ANNULUS = 0, 1, 2
 
@@ -36,13 +37,16 @@ Wall = ti.types.struct(
     z_lo=ti.f64,
     z_hi=ti.f64,
     amp=ti.f64,
+    amp_cos=ti.f64,
     omega=ti.f64,
+    t_ramp=ti.f64,
     mu_s=ti.f64,
     mu_r=ti.f64,
 )
 
 _ZERO = dict(point=(0.0, 0.0, 0.0), normal=(0.0, 0.0, 1.0), velocity=(0.0, 0.0, 0.0), radius=0.0,
-             r_in=0.0, r_out=0.0, z_lo=0.0, z_hi=0.0, amp=0.0, omega=0.0)
+             r_in=0.0, r_out=0.0, z_lo=0.0, z_hi=0.0, amp=0.0, amp_cos=0.0, omega=0.0,
+             t_ramp=0.0)
 
 
 @dataclass
@@ -78,8 +82,8 @@ class CylinderWall:
 
 @dataclass
 class AnnulusWall:
-    """A solid vertical tube (radii r_in..r_out, z from z_lo to z_hi at rest), moving as
-    dz = amp sin(omega t)."""
+    """A solid vertical tube (radii r_in..r_out, z from z_lo to z_hi at rest), moved by
+    ``drive`` (taichi_dem/drive.py; the default stands still)."""
 
     center: tuple
     r_in: float
@@ -88,21 +92,27 @@ class AnnulusWall:
     z_hi: float
     mu_s: float
     mu_r: float
-    amp: float = 0.0
-    omega: float = 0.0
+    drive: Drive = Drive()
 
     def as_struct(self) -> dict:
+        dr = self.drive
         return {**_ZERO, "kind": ANNULUS, "point": (self.center[0], self.center[1], 0.0),
                 "r_in": self.r_in, "r_out": self.r_out, "z_lo": self.z_lo, "z_hi": self.z_hi,
-                "amp": self.amp, "omega": self.omega, "mu_s": self.mu_s, "mu_r": self.mu_r}
+                "amp": dr.a_sin, "amp_cos": dr.a_cos, "omega": dr.omega, "t_ramp": dr.t_ramp,
+                "mu_s": self.mu_s, "mu_r": self.mu_r}
 
 
 @ti.func
 def wall_motion(wall: ti.template(), t: ti.f64):
-    """(z offset, velocity) of a wall at time t; the same for every particle, so the force
-    kernel evaluates it once per step."""
-    dz = wall.amp * ti.sin(wall.omega * t)
-    vel = wall.velocity + vec3(0.0, 0.0, wall.amp * wall.omega * ti.cos(wall.omega * t))
+    """(z offset, velocity) of a wall at time t by the law of taichi_dem/drive.py; the same
+    for every particle, so the force kernel evaluates it once per step."""
+    e, de = 1.0, 0.0
+    if wall.t_ramp > 0.0 and t < wall.t_ramp:
+        e, de = t / wall.t_ramp, 1.0 / wall.t_ramp
+    s, c = ti.sin(wall.omega * t), ti.cos(wall.omega * t)
+    shape = wall.amp * s + wall.amp_cos * (1.0 - c)
+    dz = e * shape
+    vel = wall.velocity + vec3(0.0, 0.0, de * shape + e * wall.omega * (wall.amp * c + wall.amp_cos * s))
     return dz, vel
 
 

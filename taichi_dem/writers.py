@@ -26,11 +26,13 @@ VARIABLES = {
     "kinetic_energy": ("J", "translational plus rotational kinetic energy of all particles"),
     "contacts": ("1", "number of particle-particle contacts"),
     "tracer_id": ("1", "particle index of the tracer"),
-    "tracer_z0": ("m", "z of the tracer at t = 0"),
+    "tracer_z0": ("m", "z of the tracer when its set was chosen"),
+    "tracer_set": ("1", "tracer set of the tracer (sets are chosen at the periods tracer_set_period)"),
+    "tracer_period": ("1", "period at whose start the tracer's set was chosen"),
     "x": ("m", "x position"), "y": ("m", "y position"), "z": ("m", "z position"),
     "vx": ("m s-1", "x velocity"), "vy": ("m s-1", "y velocity"), "vz": ("m s-1", "z velocity"),
     "period_start": ("s", "start of the period over which the profile is averaged"),
-    "r2": ("1", "bin centre of (r / R_tube)^2, equal-area bins"),
+    "r2": ("1", "area-weighted bin centre of (r / R_tube)^2; bins of equal width in r, at least one diameter"),
     "tracer": ("1", "tracer number, bottom to top"),
     "period": ("1", "period number (0 = first period of the vibration)"),
     "snapshot": ("1", "snapshot number"),
@@ -44,7 +46,7 @@ VARIABLES = {
 DEFINITIONS = {
     "column_height": "surface: the z below which all but half a close-packed monolayer of the "
                      "region's particles lie, plus one radius; region: r < tube inner radius, "
-                     "z above the tube's lower end",
+                     "at any height (below the tube's end when the column sinks there)",
     "bed_height": "surface as for column_height; region: r > tube outer radius",
 }
 
@@ -122,7 +124,7 @@ def open_outputs(run_dir: Path, n_tracers: int, n_bins: int, n_particles: int, a
                                           "capillary_rise", "tube_mean_vz", "kinetic_energy")}
     series.update(tube_particles=(("time",), i8), contacts=(("time",), i8))
     tracers = {"time": (("time",), f8), "tracer": (("tracer",), i8), "tracer_id": (("tracer",), i8),
-               "tracer_z0": (("tracer",), f8)}
+               "tracer_z0": (("tracer",), f8), "tracer_set": (("tracer",), i8), "tracer_period": (("tracer",), f8)}
     tracers.update({k: (("time", "tracer"), f8) for k in ("x", "y", "z", "vx", "vy", "vz")})
     profiles = {"period": (("period",), i8), "period_start": (("period",), f8), "r2": (("r2",), f8),
                 "mean_vz": (("period", "r2"), f8), "samples": (("period", "r2"), i8)}

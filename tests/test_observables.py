@@ -48,7 +48,7 @@ def test_cell_starts_are_the_prefix_sum_of_the_counts(system):
 
 def test_sample_matches_numpy(system):
     spec, c, geo, eng = system
-    obs = Observer(eng, geo, c.radius, spec.output.profile_bins)
+    obs = Observer(eng, geo, c.radius, spec.profile_bin_count())
     tube_lo = geo.tube_z_lo
     got = obs.sample(tube_lo)
     st = eng.get_state()
@@ -65,11 +65,13 @@ def test_sample_matches_numpy(system):
     assert got["kinetic_energy"] == pytest.approx(ke, rel=1e-12)
     assert got["tube_mean_vz"] == pytest.approx(v[inside, 2].mean(), rel=1e-9)
     kz = np.clip(np.floor((x[:, 2] - obs.z0) / obs.dz).astype(int), 0, obs.nz - 1)
-    np.testing.assert_array_equal(obs.hist_in.to_numpy(), np.bincount(kz[inside], minlength=obs.nz))
+    core = r < geo.tube_r_in  # the column's histogram: the core cylinder at any height
+    np.testing.assert_array_equal(obs.hist_in.to_numpy(), np.bincount(kz[core], minlength=obs.nz))
     outside = r > geo.tube_r_out
     np.testing.assert_array_equal(obs.hist_out.to_numpy(), np.bincount(kz[outside], minlength=obs.nz))
-    nb = spec.output.profile_bins
-    b = np.minimum(np.floor((r[inside] / geo.tube_r_in) ** 2 / obs.r2_max * nb).astype(int), nb - 1)
+    nb = spec.profile_bin_count()
+    assert (geo.tube_r_in - c.radius) / nb >= 2 * c.radius  # bins at least one diameter wide
+    b = np.minimum(np.floor(r[inside] / (geo.tube_r_in - c.radius) * nb).astype(int), nb - 1)
     mean, count = obs.take_profile()
     np.testing.assert_array_equal(count, np.bincount(b, minlength=nb))
     sums = np.bincount(b, weights=v[inside, 2], minlength=nb)
@@ -80,8 +82,8 @@ def test_sample_matches_numpy(system):
 
 def test_sample_is_reproducible(system):
     spec, c, geo, eng = system
-    a = Observer(eng, geo, c.radius, spec.output.profile_bins).sample(geo.tube_z_lo)
-    b = Observer(eng, geo, c.radius, spec.output.profile_bins).sample(geo.tube_z_lo)
+    a = Observer(eng, geo, c.radius, spec.profile_bin_count()).sample(geo.tube_z_lo)
+    b = Observer(eng, geo, c.radius, spec.profile_bin_count()).sample(geo.tube_z_lo)
     assert a.keys() == b.keys()
     for k in a:
         assert a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])), k

@@ -38,6 +38,18 @@ def test_every_registry_entry_validates():
             "quick_frictionless_silo", "quick_periodic_boundary"} <= names
 
 
+@pytest.mark.parametrize("setting, floor_free, side_free", [
+    ("none", False, False), ("side", False, True), ("floor", True, False), ("both", True, True),
+    ("true", True, True), ("false", False, False)])
+def test_frictionless_silo_splits_side_wall_and_floor(setting, floor_free, side_free):
+    spec = load_spec(REGISTRY / "paper_baseline.json", [f"controls.frictionless_silo={setting}"])
+    c = derive(spec)
+    floor, side, tube = walls(spec, c, Geometry.of(spec), vibrating=True)
+    assert ((floor.mu_s, floor.mu_r) == (0, 0)) == floor_free
+    assert ((side.mu_s, side.mu_r) == (0, 0)) == side_free
+    assert (tube.mu_s, tube.mu_r) == (c.mu_s_pw, c.mu_r_pw)
+
+
 def test_schema_file_is_current():
     assert (REGISTRY / "schema.json").read_text() == schema_text(), "run: python -m taichi_dem.schema"
 
@@ -51,6 +63,8 @@ def test_controls_are_toggles_of_the_same_system():
             base.model_dump(exclude={"name", "description", "controls"})
         ws = walls(spec, c, Geometry.of(spec), vibrating=True)
         if check == "friction":
+            filling = walls(spec, c, Geometry.of(spec), vibrating=False)  # frictional while filling
+            assert all((w.mu_s, w.mu_r) == (c.mu_s_pw, c.mu_r_pw) for w in filling)
             bottom, side, tube = ws
             assert (bottom.mu_s, bottom.mu_r, side.mu_s, side.mu_r) == (0, 0, 0, 0)
             assert (tube.mu_s, tube.mu_r) == (c.mu_s_pw, c.mu_r_pw)

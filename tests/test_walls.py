@@ -8,6 +8,7 @@ import pytest
 
 from taichi_dem.constants import derive
 from taichi_dem.domain import Domain
+from taichi_dem.drive import Drive
 from taichi_dem.engine import Engine
 from taichi_dem.walls import AnnulusWall, CylinderWall, PlaneWall
 
@@ -21,7 +22,7 @@ def single(c, walls, lo=(-0.01, -0.01, -0.005), hi=(0.01, 0.01, 0.03)):
 
 
 def tube(c, amp=0.0, omega=0.0):
-    return AnnulusWall((0.0, 0.0), R_IN, R_OUT, Z_LO, Z_HI, c.mu_s_pw, c.mu_r_pw, amp=amp, omega=omega)
+    return AnnulusWall((0.0, 0.0), R_IN, R_OUT, Z_LO, Z_HI, c.mu_s_pw, c.mu_r_pw, drive=Drive(a_sin=amp, omega=omega))
 
 
 D0 = 2e-6  # imposed overlap [m]
@@ -86,26 +87,28 @@ def test_centre_inside_the_tube_wall_is_pushed_out_through_the_nearest_face():
     assert f[1] == 0.0 and f[2] == 0.0
 
 
-def test_particle_on_the_oscillating_rim_follows_it():
+@pytest.mark.parametrize("start", ["sine", "rest_lowest", "ramp"])
+def test_particle_on_the_oscillating_rim_follows_it(start):
     c = derive(spec_with())
     amp, freq = 1.0e-3, 10.0  # Gamma = A w^2 / g = 0.40: the particle must not lift off
-    omega = 2 * math.pi * freq
-    eng = single(c, [tube(c, amp, omega)])
+    vib = spec_with(f"vibration.amplitude={amp}", f"vibration.start={start}", "vibration.ramp_periods=0.5").vibration
+    drive = Drive.of(vib)
+    eng = single(c, [AnnulusWall((0.0, 0.0), R_IN, R_OUT, Z_LO, Z_HI, c.mu_s_pw, c.mu_r_pw, drive=drive)])
     z_eq = Z_HI + c.radius - (c.mass * c.gravity / c.rho_pw) ** (2.0 / 3.0)
     eng.set_state(np.array([[0.5 * (R_IN + R_OUT), 0.0, z_eq]]), consts=c)
     # start in phase: move with the rim's velocity at t = 0
-    eng.state.v.from_numpy(np.array([[0.0, 0.0, amp * omega]]))
+    eng.state.v.from_numpy(np.array([[0.0, 0.0, drive.velocity(0.0)]]))
     gaps, vel_err = [], []
     for _ in range(50):
         eng.step(int(0.002 / c.dt))
-        z_rim = Z_HI + amp * math.sin(omega * eng.time)
+        z_rim = Z_HI + drive.offset(eng.time)  # the device follows the host's law
         s = eng.state.get()
         gaps.append(s["x"][0, 2] - z_rim)
-        vel_err.append(s["v"][0, 2] - amp * omega * math.cos(omega * eng.time))
+        vel_err.append(s["v"][0, 2] - drive.velocity(eng.time))
     # it stays on the rim: the gap is R minus an overlap that breathes with the
     # acceleration (well under 1% of R), and it moves with the rim
     assert np.ptp(gaps) < 0.01 * c.radius and min(gaps) > 0.98 * c.radius and max(gaps) < c.radius
-    assert np.abs(vel_err).max() < 0.02 * amp * omega
+    assert np.abs(vel_err).max() < 0.02 * drive.peak_speed
     assert eng.time > 0.99 / freq  # a whole period
 
 

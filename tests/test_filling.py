@@ -1,0 +1,66 @@
+"""The initial bed: random pouring gives a random bed, the lattice a crystal (the thresholds
+are those of poured frictional spheres and can fail: the lattice fill fails them)."""
+
+import numpy as np
+import pytest
+
+from taichi_dem.filling import fill, insertion
+from taichi_dem.geometry import Geometry
+
+from conftest import REGISTRY, load_spec
+
+QUICK = REGISTRY / "quick" / "quick_baseline.json"
+# 5,000 spheres of 1.2 mm, 20 mm silo; floor at -20 mm so that the bulk (4 d above the floor
+# to 2 d below the tube's end, 2 d from the side wall) holds about 1,500 particles
+DEEP_BELOW = ["silo.bottom=-0.02", "silo.height=0.17"]
+
+# Poured frictional spheres: between random loose (about 0.55) and random close packing
+# (0.64); the lattice fill gave 0.67 with layers 0.6 d apart (layering 0.57 - 0.84).
+PACKING_RANGE = (0.54, 0.635)
+MAX_LAYERING = 0.3
+MAX_Q6 = 0.15
+
+
+@pytest.fixture(scope="module")
+def beds(cache_dir):
+    out = {}
+    for method in ("random", "lattice"):
+        spec = load_spec(QUICK, DEEP_BELOW + [f"filling.method={method}"])
+        out[method] = fill(spec, cache_dir)
+    return out
+
+
+def test_random_insertion_places_no_overlaps_and_no_wall_contacts():
+    spec = load_spec(QUICK)
+    geo = Geometry.of(spec)
+    x = insertion(spec, geo, 3000)
+    d = spec.particles.diameter
+    from scipy.spatial import cKDTree
+
+    assert not cKDTree(x).query_pairs(d * (1 - 1e-12))
+    r = np.hypot(x[:, 0], x[:, 1])
+    assert (r <= geo.silo_radius - d / 2).all() and (x[:, 2] >= geo.bottom + d / 2).all()
+    near_tube = (r > geo.tube_r_in - d / 2) & (r < geo.tube_r_out + d / 2) & (x[:, 2] > geo.tube_z_lo - d / 2)
+    assert not near_tube.any()
+    np.testing.assert_array_equal(x, insertion(spec, geo, 3000))  # seeded
+
+
+def test_poured_random_bed_is_random(beds):
+    bed = beds["random"]
+    assert int(bed["bed_bulk_particles"]) > 1000
+    assert PACKING_RANGE[0] <= float(bed["bed_packing_fraction"]) <= PACKING_RANGE[1]
+    assert float(bed["bed_layering"]) < MAX_LAYERING
+    assert float(bed["bed_q6"]) < MAX_Q6
+
+
+def test_lattice_fill_fails_the_same_thresholds(beds):
+    bed = beds["lattice"]
+    crystal = (float(bed["bed_packing_fraction"]) > PACKING_RANGE[1] or float(bed["bed_layering"]) >= MAX_LAYERING
+               or float(bed["bed_q6"]) >= MAX_Q6)
+    assert crystal, {k: float(v) for k, v in bed.items() if k.startswith("bed_")}
+
+
+def test_levelled_surfaces_inside_and_outside_agree(beds):
+    bed = beds["random"]
+    d = 0.0012
+    assert abs(float(bed["bed_surface_inside_m"]) - float(bed["bed_surface_outside_m"])) < 2 * d
