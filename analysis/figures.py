@@ -88,17 +88,32 @@ def fig_column_height(run, stages=()):
     return fig
 
 
-def fig_tracers(run, t_range=None):
-    """Fig. 3: tracer displacement and velocity versus t/T, with the tube's motion."""
+def tracer_set_for(run, start_period: float) -> int:
+    """The latest tracer set chosen at or before ``start_period`` (0 without sets)."""
+    tr = run.tracers
+    if "tracer_period" not in tr:
+        return 0
+    periods = np.unique(tr.tracer_period.values)
+    return int(np.nonzero(periods <= start_period + 1e-9)[0][-1])
+
+
+def fig_tracers(run, t_range=None, tracer_set=None):
+    """Fig. 3: tracer displacement and velocity versus t/T, with the tube's motion; the
+    tracers of one set (default: the latest chosen by the start of ``t_range``), whose
+    members span the column at the moment the set was chosen."""
     T = run.period
-    kin = tracer_kinematics(run.tracers)
+    tracers = run.tracers
+    if "tracer_set" in tracers:
+        chosen = tracer_set if tracer_set is not None else tracer_set_for(run, t_range[0] if t_range else 0.0)
+        tracers = tracers.where(tracers.tracer_set == chosen, drop=True)
+    kin = tracer_kinematics(tracers)
     if t_range is not None:
         kin = kin.sel(time=slice(t_range[0] * T, t_range[1] * T))
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
     tt = kin.time / T
     for k in kin.tracer.values:
-        z0 = float(run.tracers.tracer_z0.sel(tracer=k)) * 1e3
-        a1.plot(tt, kin.displacement.sel(tracer=k) * 1e3, lw=1, label=f"tracer {k} (z0 = {z0:.1f} mm)")
+        z0 = float(tracers.tracer_z0.sel(tracer=k)) * 1e3
+        a1.plot(tt, kin.displacement.sel(tracer=k) * 1e3, lw=1, label=f"tracer {k} ($z_0$ = {z0:.1f} mm)")
         a2.plot(tt, kin.velocity.sel(tracer=k), lw=1)
     tube = run.series.sel(time=kin.time)
     a1.plot(tt, tube.tube_z * 1e3, "k--", lw=0.8, label="tube (lower end)")
@@ -112,16 +127,19 @@ def fig_tracers(run, t_range=None):
     return fig
 
 
-def fig_profiles(profiles_by_stage, run=None):
-    """Fig. 4: mean vertical velocity in the tube versus (r/R_tube)², one line per stage."""
+def fig_profiles(profiles_by_stage, run=None, errors=None):
+    """Fig. 4: mean vertical velocity in the tube versus (r/R_tube)², one line per stage,
+    with error bars of one standard error over the stage's periods when ``errors`` is given."""
     fig, ax = plt.subplots(figsize=(6, 4))
     for name in profiles_by_stage.stage.values:
         prof = profiles_by_stage.sel(stage=name)
-        ax.plot(prof.r2, prof * 1e3, "o-", label=str(name), color=None)
+        err = None if errors is None else errors.sel(stage=name) * 1e3
+        ax.errorbar(prof.r2, prof * 1e3, yerr=err, fmt="o-", capsize=3, label=str(name))
     ax.axhline(0, color="0.5", lw=0.8)
     ax.set_xlabel("$(r / R_{tube})^2$")
     ax.set_ylabel(r"$\langle v_z \rangle$ [mm/s]")
-    ax.set_title(f"{run.name if run else ''}: radial velocity profile".strip(": "))
+    title = f"{run.name if run else ''}: radial velocity profile".strip(": ")
+    ax.set_title(title + (" (bars: 1 s.e. over periods)" if errors is not None else ""))
     ax.legend(loc="best", title="stage")
     fig.tight_layout()
     return fig

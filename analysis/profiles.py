@@ -1,5 +1,8 @@
-"""Radial profiles of the mean vertical velocity in the tube against (r/R_tube)²."""
+"""Radial profiles of the mean vertical velocity in the tube against (r/R_tube)², and
+their spread: the standard error over the periods of a stage (each period's profile is one
+sample), so a claim about a profile's shape can be weighed against it."""
 
+import numpy as np
 import xarray as xr
 
 
@@ -21,17 +24,42 @@ def radial_profile(profiles: xr.Dataset, start: float, end: float) -> xr.DataArr
     return prof
 
 
-def stage_profiles(profiles: xr.Dataset, stages) -> xr.DataArray:
-    """One profile per stage name (Stage objects; all intervals of a name pooled), along a
-    ``stage`` dimension, weighted by samples."""
-    rows, names = [], []
+def _stage_selections(profiles: xr.Dataset, stages):
+    """(stage name, boolean selection of the periods starting inside any interval of it)."""
     for name in dict.fromkeys(st.name for st in stages):
         sel = False
         for st in stages:
             if st.name == name:
                 sel = sel | _starts_in(profiles, st.start, st.end)
-        if int(sel.sum()) == 0:
-            continue
+        if int(np.sum(sel)) > 0:
+            yield name, sel
+
+
+def standard_error(per_period: xr.DataArray) -> xr.DataArray:
+    """Standard error of the mean over ``period`` (NaN periods skipped; NaN below two)."""
+    n = per_period.count("period")
+    return (per_period.std("period", ddof=1) / np.sqrt(n)).where(n >= 2)
+
+
+def stage_profile_errors(profiles: xr.Dataset, stages) -> xr.DataArray:
+    """Standard error over the periods of each stage of the per-period profiles, along
+    ``stage`` (the same stages and order as ``stage_profiles``)."""
+    rows, names = [], []
+    for name, sel in _stage_selections(profiles, stages):
+        rows.append(standard_error(profiles["mean_vz"].where(sel, drop=True)))
+        names.append(name)
+    if not rows:
+        raise ValueError("no whole period of the profiles lies inside any stage")
+    out = xr.concat(rows, dim="stage").assign_coords(stage=("stage", names))
+    out.attrs.update(units="m s-1", long_name="standard error over the stage's periods of the mean vertical velocity")
+    return out
+
+
+def stage_profiles(profiles: xr.Dataset, stages) -> xr.DataArray:
+    """One profile per stage name (Stage objects; all intervals of a name pooled), along a
+    ``stage`` dimension, weighted by samples."""
+    rows, names = [], []
+    for name, sel in _stage_selections(profiles, stages):
         rows.append(_pooled(profiles, sel))
         names.append(name)
     if not rows:

@@ -15,8 +15,8 @@ import numpy as np
 from .figures import fig_column_height, fig_comparison, fig_profiles, fig_snapshot, fig_tracers
 from .heights import steady_state
 from .load import load_run, load_runs, run_labels
-from .profiles import stage_profiles
-from .stages import detect_stages
+from .profiles import stage_profile_errors, stage_profiles
+from .stages import detect_stages, window_table
 from .tracers import acceleration_phases, oscillation_amplitude, phase_lag, tracer_kinematics
 
 
@@ -36,8 +36,7 @@ def summarize(run, tol=None) -> tuple[dict, list]:
     window = 4 if whole >= 6 else max(2, 2 * (whole // 2))
     stages = detect_stages(s.column_height, T, window=window,
                            steady_time=steady["time"] if steady and steady["reached"] else None)
-    kin = tracer_kinematics(run.tracers)
-    acc = acceleration_phases(kin.acceleration)
+    tracers = [tracer_summary(run, k, whole) for k in run.tracers.tracer.values]
     summary = {
         "run": run.name, "status": run.status.get("state"), "periods": float(s.time[-1]) / T,
         "period_s": T, "diameter_m": d,
@@ -46,33 +45,51 @@ def summarize(run, tol=None) -> tuple[dict, list]:
         "capillary_rise_last_period_mean_m": _num(s.capillary_rise.where(s.time >= s.time[-1] - T).mean()),
         "steady_state": None if steady is None else {"rise_m": steady["value"], "time_s": steady["time"],
                                                       "reached": steady["reached"]},
+        "regime": run.series.attrs.get("regime"),
         "stages": [st.as_dict() for st in stages],
-        "tracers": [{"tracer": int(k), "z0_m": float(run.tracers.tracer_z0.sel(tracer=k)),
-                     "mean_down_acceleration_g": _num(acc.down.sel(tracer=k)),
-                     "mean_up_acceleration_g": _num(acc.up.sel(tracer=k)),
-                     "oscillation_amplitude_m": _num(oscillation_amplitude(kin.displacement.sel(tracer=k), T,
-                                                                           start=min(2.0, whole - 1) * T)) if whole >= 1 else None,
-                     "phase_lag_periods": _num(phase_lag(run.tracers.z.sel(tracer=k), s.tube_z, T)) if whole >= 1 else None}
-                    for k in run.tracers.tracer.values],
+        "stage_windows": window_table(s.column_height, T, window) if whole >= window else [],
+        "tracers": tracers,
     }
     if run.profiles.sizes["period"]:
-        profs = stage_profiles(run.profiles, stages if whole > 2 else [type(stages[0])("all", 0.0, float(s.time[-1]))])
-        summary["profiles"] = {str(n): {"min_m_s": _num(profs.sel(stage=n).min()), "max_m_s": _num(profs.sel(stage=n).max()),
-                                        "centre_m_s": _num(profs.sel(stage=n).isel(r2=0)),
-                                        "wall_m_s": _num(profs.sel(stage=n).isel(r2=-1))}
+        pooled = stages if whole > 2 else [type(stages[0])("all", 0.0, float(s.time[-1]))]
+        profs = stage_profiles(run.profiles, pooled)
+        errors = stage_profile_errors(run.profiles, pooled)
+        summary["profiles"] = {str(n): {"r2": [float(v) for v in profs.r2.values],
+                                        "mean_vz_m_s": [_num(v) for v in profs.sel(stage=n).values],
+                                        "standard_error_m_s": [_num(v) for v in errors.sel(stage=n).values]}
                                for n in profs.stage.values}
     else:
-        profs = None
-    return summary, stages, profs
+        profs = errors = None
+    return summary, stages, (profs, errors)
+
+
+def tracer_summary(run, k, whole: int) -> dict:
+    """Accelerations, oscillation amplitude and phase lag of tracer ``k``, from the start of
+    its set (or, for the first set, from 2 T on for the amplitude) to the end."""
+    T = run.period
+    chosen = float(run.tracers.tracer_period.sel(tracer=k)) * T if "tracer_period" in run.tracers else 0.0
+    tr = run.tracers.sel(tracer=[k]).sel(time=slice(chosen, None))
+    kin = tracer_kinematics(tr)
+    acc = acceleration_phases(kin.acceleration)
+    span = int(np.floor((float(tr.time[-1]) - chosen) / T + 1e-9)) if tr.sizes["time"] else 0
+    start = chosen + (min(2.0, span - 1) * T if chosen == 0.0 else 0.0)
+    out = {"tracer": int(k), "set_period": chosen / T, "z0_m": float(tr.tracer_z0.values[0]),
+           "mean_down_acceleration_g": _num(acc.down.values[0]), "mean_up_acceleration_g": _num(acc.up.values[0]),
+           "oscillation_amplitude_m": None, "phase_lag_periods": None}
+    if span >= 1 and whole >= 1:
+        out["oscillation_amplitude_m"] = _num(oscillation_amplitude(kin.displacement, T, start=start).values[0])
+        tube = run.series.tube_z.sel(time=tr.time)
+        out["phase_lag_periods"] = _num(phase_lag(tr.z, tube, T).values[0])
+    return out
 
 
 def report_run(run_dir: Path, out: Path) -> dict:
     run = load_run(run_dir)
     out.mkdir(parents=True, exist_ok=True)
-    summary, stages, profs = summarize(run)
+    summary, stages, (profs, errors) = summarize(run)
     written = []
     for name, fig in (("fig1_snapshot", fig_snapshot(run)), ("fig2_column_height", fig_column_height(run, stages)),
-                      ("fig3_tracers", fig_tracers(run))) + ((("fig4_profiles", fig_profiles(profs, run)),) if profs is not None else ()):
+                      ("fig3_tracers", fig_tracers(run))) + ((("fig4_profiles", fig_profiles(profs, run, errors)),) if profs is not None else ()):
         path = out / f"{name}.png"
         fig.savefig(path)
         written.append(path.name)

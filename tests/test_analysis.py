@@ -26,6 +26,21 @@ def test_stage_detection_finds_the_switch_to_period_doubling():
     assert stages[-1].end == pytest.approx(t[-1])
 
 
+def test_one_tall_excursion_is_not_a_stage():
+    t = np.arange(0, 20 * T, T / 50)
+    h = 1e-3 * np.sin(2 * np.pi * t / T)
+    bump = (t >= 10 * T) & (t < 11 * T)
+    h = h + np.where(bump, 6e-3 * np.sin(np.pi * (t - 10 * T) / T), 0.0)  # one excursion, 1 T long
+    da = series(t, h)
+    own = [w[2] for w in an.window_kinds(da, T, window=4)]
+    assert "period-doubling" in own  # the windows around it alone would call it one
+    names = [s.name for s in an.detect_stages(da, T, window=4, inertial_periods=2)]
+    assert names == ["inertial", "periodic rising"]
+    table = an.window_table(da, T, window=4)
+    assert len(table) == len(own) and all(w["lasting_kind"] == "periodic" for w in table)
+    assert table[10]["ratio_f2_f"] == pytest.approx(table[10]["power_f2"] / table[10]["power_f"])
+
+
 def test_stage_detection_marks_terminal_after_steady_state():
     t = np.arange(0, 12 * T, T / 50)
     h = 1e-3 * np.sin(np.pi * t / T)
@@ -79,6 +94,16 @@ def test_profiles_average_with_sample_weights():
     by_stage = an.stage_profiles(prof, [an.Stage("a", 0.0, T), an.Stage("b", T, 3 * T), an.Stage("a", 2 * T, 3 * T)])
     np.testing.assert_allclose(by_stage.sel(stage="a"), [(1 + 5) / 2, (4 + 6) / 3])
     np.testing.assert_allclose(by_stage.sel(stage="b"), [(9 + 5) / 4, 6.0])
+
+
+def test_profile_standard_error_over_a_stage_periods():
+    rows = np.array([[1.0, 2.0], [3.0, 2.5], [5.0, np.nan], [7.0, 3.0]])
+    prof = xr.Dataset({"mean_vz": (("period", "r2"), rows), "samples": (("period", "r2"), np.ones((4, 2), int)),
+                       "period_start": ("period", np.arange(4) * T)}, coords={"period": np.arange(4), "r2": [0.25, 0.75]})
+    err = an.stage_profile_errors(prof, [an.Stage("a", 0.0, 3 * T), an.Stage("b", 3 * T, 4 * T)])
+    # stage a: periods 0-2: bin 0 {1, 3, 5}: s = 2, se = 2/sqrt(3); bin 1 {2, 2.5} (NaN skipped)
+    np.testing.assert_allclose(err.sel(stage="a"), [2 / np.sqrt(3), np.std([2.0, 2.5], ddof=1) / np.sqrt(2)])
+    assert np.isnan(err.sel(stage="b")).all()  # one period: no spread
 
 
 def test_period_average_and_steady_state():

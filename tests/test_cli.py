@@ -6,7 +6,9 @@ import sys
 
 import pytest
 
-from conftest import PAPER, ROOT, edited_spec
+from taichi_dem.spec import SpecError, load_spec
+
+from conftest import PAPER, REGISTRY, ROOT, edited_spec
 
 
 def run_collide(*args, spec=PAPER):
@@ -65,3 +67,19 @@ def test_malformed_json_and_missing_file(tmp_path):
     for spec, needle in ((bad, "malformed JSON"), (tmp_path / "nope.json", "cannot read")):
         out = run_collide("--partner", "wall", "--vn", "1", spec=spec)
         assert out.returncode == 2 and needle in out.stderr and "Traceback" not in out.stderr
+
+
+def test_immersion_check_refuses_a_shallow_bed_unless_allowed(tmp_path):
+    shallow = REGISTRY / "quick" / "quick_baseline.json"
+    refused = subprocess.run([sys.executable, "-m", "taichi_dem.run", str(shallow), "--out", str(tmp_path / "r"),
+                              "--set", "tube.may_leave_bed=false"], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert refused.returncode == 2 and "Traceback" not in refused.stderr
+    assert not (tmp_path / "r").exists()  # nothing written
+    assert "field 'particles.count'" in refused.stderr and "tube.may_leave_bed" in refused.stderr
+    assert load_spec(shallow).regime() == "shallow"
+    assert load_spec(REGISTRY / "deep" / "baseline.json").regime() == "deep"
+
+
+def test_domain_height_rule_names_the_field():
+    with pytest.raises(SpecError, match=r"field 'silo.height'.*thrown up at 2 x the tube's peak speed"):
+        load_spec(REGISTRY / "deep" / "baseline.json", ["silo.height=0.12"])

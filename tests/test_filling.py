@@ -40,8 +40,10 @@ def test_random_insertion_places_no_overlaps_and_no_wall_contacts():
     assert not cKDTree(x).query_pairs(d * (1 - 1e-12))
     r = np.hypot(x[:, 0], x[:, 1])
     assert (r <= geo.silo_radius - d / 2).all() and (x[:, 2] >= geo.bottom + d / 2).all()
-    near_tube = (r > geo.tube_r_in - d / 2) & (r < geo.tube_r_out + d / 2) & (x[:, 2] > geo.tube_z_lo - d / 2)
-    assert not near_tube.any()
+    gap_r = np.maximum(np.maximum(geo.tube_r_in - r, r - geo.tube_r_out), 0.0)
+    gap_z = np.maximum(geo.tube_z_lo - x[:, 2], 0.0)  # the tube's top is far above
+    assert (np.hypot(gap_r, gap_z) >= d / 2).all()  # clear of the tube's faces, rim and edges
+    assert (gap_z > 0).any() and (x[:, 2] > geo.tube_z_lo).any()  # below and beside the tube
     np.testing.assert_array_equal(x, insertion(spec, geo, 3000))  # seeded
 
 

@@ -87,3 +87,44 @@ def test_sample_is_reproducible(system):
     assert a.keys() == b.keys()
     for k in a:
         assert a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])), k
+
+
+def test_column_height_is_finite_when_the_column_sinks_below_the_tube(system):
+    """With the tube raised above every particle (the column below its end), H_c is the
+    surface of the bed under the tube, never NaN; the tube's own counts are then zero."""
+    spec, c, geo, eng = system
+    x = eng.get_state()["x"]
+    obs = Observer(eng, geo, c.radius, spec.profile_bin_count())
+    got = obs.sample(x[:, 2].max() + 1e-3)  # tube end above the whole block
+    assert got["tube_particles"] == 0 and math.isnan(got["tube_mean_vz"])
+    core = np.sort(x[np.hypot(x[:, 0], x[:, 1]) < geo.tube_r_in, 2])
+    assert math.isfinite(got["column_height"])
+    # the z below which all but half a monolayer of the core's particles lie, plus a radius
+    keep = int(np.floor(0.5 * obs.layer_in))
+    assert abs(got["column_height"] - (core[-keep - 1] + c.radius)) <= obs.dz
+    obs.take_profile()
+
+
+def test_tracer_set_chosen_later_spans_the_column_at_that_time(system):
+    from taichi_dem.observables import TracerSets
+    from taichi_dem.run import Schedule
+
+    spec, c, geo, eng = system
+    spec = spec.model_copy(update={"output": spec.output.model_copy(update={"tracer_periods": [0.0, 2.0], "tracers": 4})})
+    sched = Schedule(spec, c.dt)
+    sets = TracerSets(spec, sched, geo, 2 * c.radius)
+    x = eng.get_state()["x"]
+    top = float(x[np.hypot(x[:, 0], x[:, 1]) < 0.5 * geo.tube_r_in, 2].max())
+    assert sets.choose_due(0, x, geo.tube_z_lo, top)
+    assert not sets.choose_due(1, x, geo.tube_z_lo, top)
+    later = x + np.array([0.0, 0.0, 0.004])  # the column moved up by 4 mm since
+    z_lo = geo.tube_z_lo + 0.003  # and the tube's end is elsewhere
+    assert sets.choose_due(2 * sched.samples_per_period, lambda: later, z_lo, top + 0.004)
+    second = sets.ids[4:]
+    assert len(set(second)) == 4 and not set(second) & set(sets.ids[:4])  # new particles
+    z = later[second, 2]
+    assert np.all(np.diff(z) > 0)  # bottom to top
+    d = 2 * c.radius
+    assert z[0] < z_lo + 2 * d and z[-1] > top + 0.004 - 2 * d  # bottom and top of the column then
+    np.testing.assert_array_equal(sets.static()["tracer_period"], [0.0] * 4 + [2.0] * 4)
+    np.testing.assert_array_equal(sets.z0[4:], z)

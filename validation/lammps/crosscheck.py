@@ -1,0 +1,776 @@
+#!/usr/bin/env python3
+"""Cross-check of taichi_dem against LAMMPS (GRANULAR package, Debian package ``lammps``).
+
+Same packing, same contact law, same drive; compares the column height H_c(t), the outside
+bed height and the tube grains' mean v_z. See validation/lammps/README.md for the parameter
+mapping and docs/CROSSCHECK.md for the results.
+
+Subcommands (each prints what it wrote)::
+
+    params   [--spec S]                      the parameter mapping (our constants -> LAMMPS)
+    write    --packing CSV --out DIR [...]    LAMMPS data file + input script
+    run      --out DIR                        nice -n 19 lmp (serial) in DIR
+    analyse  --out DIR                        dump -> DIR/lammps_timeseries.csv (our definitions)
+    plot     --out DIR --taichi NC --fig PNG  both codes against t/T
+    all      --packing CSV --out DIR ...      write + run + analyse (+ plot if --taichi exists)
+    walltest [--out DIR]                      single-particle checks of every wall (run 0)
+    devpack  --out CSV [...]                  a small settled packing for development (LAMMPS)
+
+How LAMMPS is driven (README.md explains why): the simulation runs in the TUBE's frame.
+``fix wall/gran/region`` takes a moving region's wall velocity from that region's own
+``move`` keyword; a ``region intersect`` (the only way to build a solid annulus) has none,
+so a moving intersect tube would touch the grains with wall velocity 0 (walltest shows it).
+In the tube frame the tube is at rest, the silo floor and side wall move by -z_tube(t)
+(single regions with ``move``, whose velocity LAMMPS does pass to the contact), gravity
+becomes g + a_tube(t) (``fix gravity`` with an equal-style variable) and every grain starts
+with v_z = -v_tube(0). Positions and velocities are transformed back to the lab frame when
+the dump is analysed.
+
+Only numpy and matplotlib (and xarray/netCDF4 to read our time series) are needed; the
+constants are computed here from the spec (PHYSICS.md §2-4) and, where taichi_dem imports,
+checked against taichi_dem.constants.derive.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import time as _time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[1]
+HEX_PACKING_2D = math.pi / (2.0 * math.sqrt(3.0))  # as taichi_dem/observables.py
+
+# The deep-bed system of the brief, used while registry/deep/baseline.json does not exist.
+DEEP_DEFAULT = {
+    "name": "deep_baseline (built-in default of validation/lammps/crosscheck.py)",
+    "particles": {"count": 12400, "diameter": 0.0012, "density": 2500.0},
+    "material": {"youngs_modulus": 1.0e7, "poisson_ratio": 0.25, "restitution": 0.5,
+                 "reference_velocity": 1.0},
+    "friction": {"particle_particle": {"sliding": 0.8, "rolling": 0.0},
+                 "particle_wall": {"sliding": 0.58, "rolling": 0.0}},
+    "numerics": {"dt_fraction": 30.0},
+    "gravity": 9.81,
+    "silo": {"diameter": 0.02, "bottom": -0.03, "height": 0.26},
+    "tube": {"inner_diameter": 0.008, "wall_thickness": 0.0006, "bottom": 0.0, "length": 0.2},
+    "vibration": {"amplitude": 0.01242, "frequency": 10.0, "periods": 2, "start": "sine"},
+}
+DEEP_SPEC = REPO / "registry" / "deep" / "baseline.json"
+
+
+# ----------------------------------------------------------------------------------------
+# spec and constants (PHYSICS.md §2-4, the same formulas as taichi_dem/constants.py)
+# ----------------------------------------------------------------------------------------
+
+def load_spec(path: str | None) -> dict:
+    if path is None:
+        path = DEEP_SPEC if DEEP_SPEC.is_file() else None
+    if path is None:
+        spec = json.loads(json.dumps(DEEP_DEFAULT))
+        spec["_source"] = "built-in default (registry/deep/baseline.json absent)"
+        return spec
+    spec = json.loads(Path(path).read_text())
+    spec["_source"] = str(path)
+    return spec
+
+
+_PADE_NUM = (1.0, 0.501086)
+_PADE_DEN = (1.0, 0.501086, 1.15345, 0.577977, 0.532178)
+
+
+def _pade(x: float) -> float:
+    return (_PADE_NUM[0] + _PADE_NUM[1] * x) / sum(c * x**k for k, c in enumerate(_PADE_DEN))
+
+
+def _invert_pade(eps: float) -> float:
+    if eps >= 1.0:
+        return 0.0
+    lo, hi = 0.0, 1.0
+    while _pade(hi) > eps:
+        hi *= 2.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _pade(mid) > eps else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def constants(spec: dict) -> dict:
+    """Our contact constants and their LAMMPS equivalents (README.md, 'Parameter mapping')."""
+    p, mat, fr = spec["particles"], spec["material"], spec["friction"]
+    Y, nu = mat["youngs_modulus"], mat["poisson_ratio"]
+    R = 0.5 * p["diameter"]
+    m = p["density"] * math.pi * p["diameter"] ** 3 / 6.0
+    hf = 2.0 * Y / (3.0 * (1.0 - nu**2))  # rho = hf sqrt(R_eff)
+    rho_pp = hf * math.sqrt(R / 2.0)
+    m_pp = m / 2.0
+    vref = mat.get("reference_velocity", 1.0)
+    x = _invert_pade(mat["restitution"])
+    beta = x**2 / vref**0.2
+    a_n = 2.0 * beta / (3.0 * (rho_pp / m_pp) ** 0.4)
+    a_t = a_n * Y / (1.0 - nu**2)  # = 3/2 A_n hf: the normal damping per unit a = sqrt(R_eff delta)
+    g_mod = Y / (2.0 * (1.0 + nu))
+    kt = 4.0 * g_mod / (2.0 - nu)
+    t_col = 3.218 * (m_pp / rho_pp) ** 0.4 * vref ** -0.2
+    dt = t_col / spec.get("numerics", {}).get("dt_fraction", 30.0)
+    geo = geometry(spec)
+    # LAMMPS radii of curvature of wall contacts (region_cylinder.cpp): -2 r on a cylinder's
+    # inside, +2 r on its outside, 0 on planes and open-cylinder edges; R_eff = R rw/(R + rw).
+    def curv(rw):
+        return math.sqrt((R * rw / (R + rw)) / R)
+    c = dict(
+        R=R, m=m, Y=Y, nu=nu, hertz_factor=hf, rho_pp=rho_pp, rho_pw=hf * math.sqrt(R),
+        A_n=a_n, A_t=a_t, G=g_mod, kt=kt, t_col=t_col, dt=dt,
+        mu_s_pp=fr["particle_particle"]["sliding"], mu_s_pw=fr["particle_wall"]["sliding"],
+        mu_r_pp=fr["particle_particle"].get("rolling", 0.0), mu_r_pw=fr["particle_wall"].get("rolling", 0.0),
+        # pair_style granular: hertz/material E nu -> E_eff = E/(2(1-nu^2)) (mix_stiffnessE)
+        E_pair=Y,
+        # fix wall/gran (2022-01 source): normal_coeffs[0] = 4/3 E/(2(1-nu)) -- (1-nu), not
+        # (1-nu^2) -- so E = Y/(1+nu) reproduces 4/3 Y/(2(1-nu^2)) = our rho_pw/sqrt(R)
+        E_wall=Y / (1.0 + nu),
+        # damping viscoelastic: eta_n = eta_n0 a m_eff; ours (3/2) A_n rho sqrt(delta) = A_t a
+        eta_pp=a_t / m_pp, eta_pw=a_t / m,
+        # tangential mindlin: k_t a with k_t given explicitly (= 8 G_eff, G_eff = G/(2(2-nu)))
+        kt_lammps=kt,
+        x_gammat=1.0,
+        f_silo=curv(-2.0 * geo["silo_r"]), f_inner=curv(-2.0 * geo["r_in"]),
+        f_outer=curv(2.0 * geo["r_out"]),
+    )
+    return c
+
+
+def geometry(spec: dict) -> dict:
+    s, t = spec["silo"], spec["tube"]
+    r_in = 0.5 * t["inner_diameter"]
+    return dict(silo_r=0.5 * s["diameter"], bottom=s["bottom"], top=s["bottom"] + s["height"],
+                r_in=r_in, r_out=r_in + t["wall_thickness"], z_lo=t["bottom"],
+                z_hi=t["bottom"] + t["length"])
+
+
+def check_against_engine(spec_path: str | None, c: dict) -> str:
+    """Compare with taichi_dem.constants.derive where the package imports (it is being edited
+    by others; a failure to import is reported, not fatal)."""
+    try:
+        sys.path.insert(0, str(REPO))
+        from taichi_dem.constants import derive  # noqa: PLC0415
+        from taichi_dem.spec import load_spec as ld  # noqa: PLC0415
+        if spec_path is None and not DEEP_SPEC.is_file():
+            return "derive(): no spec file to load (built-in default used)"
+        ours = derive(ld(str(spec_path or DEEP_SPEC)))
+    except Exception as exc:  # noqa: BLE001
+        return f"derive() not available ({type(exc).__name__}: {exc})"
+    pairs = [("dt", ours.dt, c["dt"]), ("A_n", ours.damping_normal, c["A_n"]),
+             ("A_t", ours.damping_tangential, c["A_t"]), ("kt", ours.kt_factor, c["kt"]),
+             ("mass", ours.mass, c["m"])]
+    worst = max(abs(a - b) / abs(a) for _, a, b in pairs)
+    txt = ", ".join(f"{k}: {a:.6g} vs {b:.6g}" for k, a, b in pairs)
+    return f"derive() agrees to {worst:.1e} relative ({txt})"
+
+
+# ----------------------------------------------------------------------------------------
+# the drive
+# ----------------------------------------------------------------------------------------
+
+class Drive:
+    """z(t) = e(t) [a_sin sin wt + a_cos (1 - cos wt)], e = min(1, t/t_ramp) (as taichi_dem/drive.py)."""
+
+    def __init__(self, vib: dict):
+        self.A, self.f = vib["amplitude"], vib["frequency"]
+        self.w = 2.0 * math.pi * self.f
+        start = vib.get("start", "sine")
+        self.start = start
+        self.a_sin = self.A if start in ("sine", "ramp") else 0.0
+        self.a_cos = self.A if start == "rest_lowest" else 0.0
+        self.t_ramp = vib.get("ramp_periods", 1.0) / self.f if start == "ramp" else 0.0
+
+    @property
+    def T(self) -> float:
+        return 1.0 / self.f
+
+    def z(self, t):
+        t = np.asarray(t, dtype=float)
+        e = np.minimum(1.0, t / self.t_ramp) if self.t_ramp > 0 else 1.0
+        return e * (self.a_sin * np.sin(self.w * t) + self.a_cos * (1.0 - np.cos(self.w * t)))
+
+    def v(self, t):
+        t = np.asarray(t, dtype=float)
+        s = self.a_sin * np.sin(self.w * t) + self.a_cos * (1.0 - np.cos(self.w * t))
+        ds = self.w * (self.a_sin * np.cos(self.w * t) + self.a_cos * np.sin(self.w * t))
+        if self.t_ramp > 0:
+            e = np.minimum(1.0, t / self.t_ramp)
+            de = np.where(t < self.t_ramp, 1.0 / self.t_ramp, 0.0)
+            return de * s + e * ds
+        return ds
+
+    def lammps_variables(self) -> list[str]:
+        """Equal-style variables: zt (tube displacement), vt (its velocity), at (acceleration)."""
+        A_s, A_c, w = f"{self.a_sin:.17g}", f"{self.a_cos:.17g}", f"{self.w:.17g}"
+        s = f"({A_s}*sin({w}*time)+{A_c}*(1.0-cos({w}*time)))"
+        ds = f"({w}*({A_s}*cos({w}*time)+{A_c}*sin({w}*time)))"
+        dds = f"({w}*{w}*(-{A_s}*sin({w}*time)+{A_c}*cos({w}*time)))"
+        if self.t_ramp > 0:
+            tr = f"{self.t_ramp:.17g}"
+            e = f"ternary(time<{tr},time/{tr},1.0)"
+            de = f"ternary(time<{tr},1.0/{tr},0.0)"
+            z = f"{e}*{s}"
+            v = f"{de}*{s}+{e}*{ds}"
+            a = f"2.0*{de}*{ds}+{e}*{dds}"
+        else:
+            z, v, a = s, ds, dds
+        return [f'variable zt equal "{z}"', f'variable vt equal "{v}"', f'variable at equal "{a}"']
+
+
+# ----------------------------------------------------------------------------------------
+# (a) data file and input script
+# ----------------------------------------------------------------------------------------
+
+def read_csv_packing(path) -> tuple[np.ndarray, np.ndarray]:
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    names = [n.lower() for n in data.dtype.names]
+    need = ["x", "y", "z", "radius"]
+    if not all(k in names for k in need):
+        raise SystemExit(f"{path}: header must hold x,y,z,radius (has {names})")
+    cols = {n.lower(): data[n] for n in data.dtype.names}
+    x = np.column_stack([cols["x"], cols["y"], cols["z"]]).astype(float)
+    return x, np.asarray(cols["radius"], dtype=float)
+
+
+def write_data(path: Path, x: np.ndarray, radius: np.ndarray, density: float, box: list) -> None:
+    lines = ["LAMMPS data file: taichi_dem packing (validation/lammps/crosscheck.py)", "",
+             f"{len(x)} atoms", "1 atom types", "",
+             f"{box[0]:.9g} {box[1]:.9g} xlo xhi", f"{box[2]:.9g} {box[3]:.9g} ylo yhi",
+             f"{box[4]:.9g} {box[5]:.9g} zlo zhi", "", "Atoms # sphere", ""]
+    for i, (p, r) in enumerate(zip(x, radius), start=1):
+        lines.append(f"{i} 1 {2.0 * r:.17g} {density:.17g} {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}")
+    path.write_text("\n".join(lines) + "\n")
+
+
+def wall_fix(fid: str, region: str, c: dict, mu: float, scale: float = 1.0, group: str = "all") -> str:
+    """One fix wall/gran/region with our particle-wall law; ``scale`` divides E, eta_n0 and
+    k_t to undo LAMMPS's curvature of the region (README.md, 'Curved walls')."""
+    return (f"fix {fid} {group} wall/gran/region granular hertz/material {c['E_wall'] / scale:.10g} "
+            f"{c['eta_pw'] / scale:.10g} {c['nu']:.10g} tangential mindlin {c['kt_lammps'] / scale:.10g} "
+            f"{c['x_gammat']:.10g} {mu:.10g} damping viscoelastic limit_damping region {region}")
+
+
+def lammps_input(spec: dict, c: dict, drive: Drive, n_steps: int, dump_every: int,
+                 thermo_every: int, tube_scale: str = "inner", edge: bool = True,
+                 dump: str = "dump.xyz", static_test: bool = False) -> str:
+    """The input script (tube frame; module docstring)."""
+    geo = geometry(spec)
+    g = spec["gravity"]
+    eps = 1.0e-6 * c["R"]  # height of the open band that carries the tube's inner edge
+    eta = 1.0e-9           # shrink of the quadrant that selects the grains below the bore
+    scale_tube = {"inner": c["f_inner"], "none": 1.0}[tube_scale]
+    out = [
+        "# generated by validation/lammps/crosscheck.py -- tube frame (see README.md)",
+        "units si", "atom_style sphere", "boundary f f f", "newton on", "comm_modify vel yes",
+        "read_data packing.data",
+        f"neighbor {0.2 * 2 * c['R']:.10g} bin", "neigh_modify delay 0 every 1 check yes",
+        f"timestep {c['dt']:.17g}",
+        *drive.lammps_variables(),
+        "variable ms equal -v_zt            # silo displacement in the tube frame",
+        f"variable gz equal {g:.17g}+v_at     # gravity + tube acceleration (fictitious force)",
+        # pair: rolling friction off (no 'rolling' keyword = none), twisting none
+        f"pair_style granular",
+        (f"pair_coeff * * hertz/material {c['E_pair']:.10g} {c['eta_pp']:.10g} {c['nu']:.10g} "
+         f"tangential mindlin {c['kt_lammps']:.10g} {c['x_gammat']:.10g} {c['mu_s_pp']:.10g} "
+         f"damping viscoelastic limit_damping"),
+        "# silo floor and side wall: single regions that move by -z_tube(t) (wall velocity from move)",
+        f"region floor plane 0 0 {geo['bottom']:.10g} 0 0 1 side in move NULL NULL v_ms units box",
+        (f"region side cylinder z 0 0 {geo['silo_r']:.10g} {geo['bottom'] - 0.05:.10g} "
+         f"{geo['top'] + 0.5:.10g} side in open 1 open 2 move NULL NULL v_ms units box"),
+        wall_fix("wfloor", "floor", c, c["mu_s_pw"]),
+        wall_fix("wside", "side", c, c["mu_s_pw"], c["f_silo"]),
+        "# the tube (at rest in this frame): solid annulus = inside r_out AND outside r_in",
+        f"region tA cylinder z 0 0 {geo['r_out']:.10g} {geo['z_lo']:.10g} {geo['z_hi']:.10g} side in units box",
+        f"region tB cylinder z 0 0 {geo['r_in']:.10g} {geo['z_lo'] - 1.0:.10g} {geo['z_hi'] + 1.0:.10g} side out units box",
+        "region tube intersect 2 tA tB side out",
+        wall_fix("wtube", "tube", c, c["mu_s_pw"], scale_tube),
+    ]
+    if edge:
+        out += [
+            "# the inner lower edge, which region intersect misses (README.md): an open band at r_in",
+            "# whose nearest point is the edge, for the grains in the quadrant r < r_in, z < z_lo only",
+            (f"region eK cylinder z 0 0 {geo['r_in']:.10g} {geo['z_lo']:.10g} {geo['z_lo'] + eps:.10g} "
+             f"open 1 open 2 units box"),
+            (f"region eQ cylinder z 0 0 {geo['r_in'] - eta:.10g} {geo['z_lo'] - 1.0:.10g} "
+             f"{geo['z_lo'] - eta:.10g} side out units box"),
+            "region edge intersect 2 eK eQ side out",
+            wall_fix("wedge", "edge", c, c["mu_s_pw"]),
+        ]
+    out += ["fix nve all nve/sphere"]
+    if not static_test:
+        out += [
+            "fix grav all gravity v_gz vector 0 0 -1",
+            f"velocity all set 0.0 0.0 {-float(drive.v(0.0)):.17g} units box",
+        ]
+    out += [
+        "thermo_style custom step time cpu v_zt v_vt ke atoms",
+        f"thermo {thermo_every}",
+        "thermo_modify lost error norm no flush yes",
+        f"dump d all custom {dump_every} {dump} id x y z vz radius",
+        "dump_modify d sort id format float %.10g",
+        f"run {n_steps}",
+    ]
+    return "\n".join(out) + "\n"
+
+
+def cmd_write(args) -> Path:
+    spec = load_spec(args.spec)
+    c = constants(spec)
+    drive = Drive(spec["vibration"])
+    geo = geometry(spec)
+    x, radius = read_csv_packing(args.packing)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    x = x.copy()
+    x[:, 2] -= float(drive.z(0.0))  # tube frame (z_tube(0) = 0 for every start law)
+    pad = 2.0 * c["R"]
+    box = [-geo["silo_r"] - pad, geo["silo_r"] + pad, -geo["silo_r"] - pad, geo["silo_r"] + pad,
+           geo["bottom"] - drive.A - 2 * drive.a_cos - 2 * pad, max(geo["top"], x[:, 2].max() + 0.05) + 0.1]
+    write_data(out / "packing.data", x, radius, spec["particles"]["density"], box)
+    T = drive.T
+    n_steps = int(round(args.periods * T / c["dt"]))
+    dump_every = max(1, int(round(T / args.dumps_per_period / c["dt"])))
+    thermo_every = max(1, int(round(T / 10 / c["dt"])))
+    (out / "in.crosscheck").write_text(
+        lammps_input(spec, c, drive, n_steps, dump_every, thermo_every, args.tube_scale, not args.no_edge))
+    meta = {"spec": spec, "constants": c, "n_steps": n_steps, "dump_every": dump_every,
+            "periods": args.periods, "packing": str(args.packing), "n_particles": int(len(x)),
+            "tube_scale": args.tube_scale, "edge": not args.no_edge, "start": drive.start,
+            "engine_check": check_against_engine(args.spec, c)}
+    (out / "meta.json").write_text(json.dumps(meta, indent=1, default=float))
+    print(f"wrote {out / 'packing.data'} ({len(x)} particles), {out / 'in.crosscheck'}: "
+          f"{n_steps} steps of {c['dt']:.6g} s, dump every {dump_every} steps")
+    print(meta["engine_check"])
+    return out
+
+
+# ----------------------------------------------------------------------------------------
+# (b) run
+# ----------------------------------------------------------------------------------------
+
+def run_lammps(workdir: Path, infile: str = "in.crosscheck", log: str = "log.lammps",
+               screen: str = "screen.txt") -> float:
+    t0 = _time.time()
+    with open(workdir / screen, "w") as fh:
+        res = subprocess.run(["nice", "-n", "19", "lmp", "-in", infile, "-log", log],
+                             cwd=workdir, stdout=fh, stderr=subprocess.STDOUT,
+                             env={**os.environ, "OMP_NUM_THREADS": "1"})
+    if res.returncode:
+        raise SystemExit(f"lmp failed ({res.returncode}); see {workdir / screen}")
+    return _time.time() - t0
+
+
+def cmd_run(args) -> None:
+    out = Path(args.out)
+    wall = run_lammps(out)
+    meta = json.loads((out / "meta.json").read_text())
+    n = meta["n_particles"] * meta["n_steps"]
+    speed = {"wall_s": wall, "particle_steps": n, "us_per_particle_step": 1e6 * wall / n,
+             "loop_time_s": loop_time(out / "log.lammps")}
+    (out / "speed.json").write_text(json.dumps(speed, indent=1))
+    print(f"lmp done in {wall:.1f} s wall ({speed['us_per_particle_step']:.3f} us per particle-step)")
+
+
+def loop_time(log: Path) -> float | None:
+    for line in log.read_text().splitlines():
+        if line.startswith("Loop time of"):
+            return float(line.split()[3])
+    return None
+
+
+# ----------------------------------------------------------------------------------------
+# (c) observables, with the definitions of taichi_dem/observables.py
+# ----------------------------------------------------------------------------------------
+
+def read_dump(path: Path):
+    """Yield (step, array[N, 6] = id x y z vz radius) per frame of a 'dump custom' file."""
+    with open(path) as fh:
+        while True:
+            line = fh.readline()
+            if not line:
+                return
+            if not line.startswith("ITEM: TIMESTEP"):
+                continue
+            step = int(fh.readline())
+            fh.readline()
+            n = int(fh.readline())
+            for _ in range(5):
+                fh.readline()  # box bounds (4 lines) + ATOMS header
+            block = "".join(fh.readline() for _ in range(n))
+            arr = np.array(block.split(), dtype=float).reshape(n, -1)
+            yield step, arr
+
+
+def surface_hist(z: np.ndarray, layer: float, z0: float, dz: float, nz: int, radius: float) -> float:
+    """Observer.surface of taichi_dem/observables.py: histogram of bins dz from z0 (clamped),
+    the level with layer/2 particles above it, interpolated inside its bin, plus one radius."""
+    keep_above = 0.5 * layer
+    if z.size <= keep_above:
+        return float("nan")
+    k = np.clip(np.floor((z - z0) / dz).astype(np.int64), 0, nz - 1)
+    hist = np.bincount(k, minlength=nz)
+    above = np.cumsum(hist[::-1])[::-1]
+    kk = int(np.nonzero(above > keep_above)[0][-1])
+    frac = (above[kk] - keep_above) / max(hist[kk], 1)
+    return float(z0 + (kk + min(frac, 1.0)) * dz + radius)
+
+
+def surface_sorted(z: np.ndarray, layer: float, radius: float) -> float:
+    """The same level without a histogram: the z with layer/2 particles above it (linear
+    between neighbours in the sorted list), plus one radius."""
+    keep = 0.5 * layer
+    if z.size <= keep:
+        return float("nan")
+    zs = np.sort(z)[::-1]
+    i = int(math.floor(keep))
+    f = keep - i
+    zi = zs[i] if i + 1 >= zs.size else zs[i] + f * (zs[i + 1] - zs[i])
+    return float(zi + radius)
+
+
+def observables(arr: np.ndarray, t: float, spec: dict, drive: Drive) -> dict:
+    """One record, lab frame: the dump holds tube-frame z, v_z."""
+    geo = geometry(spec)
+    R = float(np.mean(arr[:, 5]))
+    x, y = arr[:, 1], arr[:, 2]
+    z = arr[:, 3] + float(drive.z(t))
+    vz = arr[:, 4] + float(drive.v(t))
+    r = np.hypot(x, y)
+    tube_lo = geo["z_lo"] + float(drive.z(t))
+    inside = (r < geo["r_in"]) & (z >= tube_lo)
+    outside = (r > geo["r_out"]) & ~inside
+    disc = math.pi * R**2
+    layer_in = HEX_PACKING_2D * math.pi * geo["r_in"] ** 2 / disc
+    layer_out = HEX_PACKING_2D * (math.pi * geo["silo_r"] ** 2 - math.pi * geo["r_out"] ** 2) / disc
+    z0, dz = geo["bottom"] - 2 * R, 0.25 * R
+    nz = int(math.ceil((geo["top"] - z0) / dz)) + 1
+    return {
+        "time": t, "tube_z": float(drive.z(t)), "tube_vz": float(drive.v(t)),
+        "column_height": surface_hist(z[inside], layer_in, z0, dz, nz, R),
+        "bed_height": surface_hist(z[outside], layer_out, z0, dz, nz, R),
+        "column_height_sorted": surface_sorted(z[inside], layer_in, R),
+        "bed_height_sorted": surface_sorted(z[outside], layer_out, R),
+        "tube_mean_vz": float(vz[inside].mean()) if inside.any() else float("nan"),
+        "tube_particles": int(inside.sum()),
+        "max_z": float(z.max()), "min_z": float(z.min()),
+    }
+
+
+def cmd_analyse(args) -> Path:
+    out = Path(args.out)
+    meta = json.loads((out / "meta.json").read_text())
+    spec = meta["spec"]
+    drive = Drive(spec["vibration"])
+    dt = meta["constants"]["dt"]
+    rows = [observables(arr, step * dt, spec, drive) for step, arr in read_dump(out / "dump.xyz")]
+    keys = list(rows[0])
+    path = out / "lammps_timeseries.csv"
+    with open(path, "w") as fh:
+        fh.write(",".join(keys) + "\n")
+        for row in rows:
+            fh.write(",".join(f"{row[k]:.10g}" for k in keys) + "\n")
+    print(f"wrote {path} ({len(rows)} records)")
+    return path
+
+
+# ----------------------------------------------------------------------------------------
+# (d) plot and numbers
+# ----------------------------------------------------------------------------------------
+
+def read_lammps_series(out: Path) -> dict:
+    data = np.genfromtxt(out / "lammps_timeseries.csv", delimiter=",", names=True)
+    return {k: np.asarray(data[k]) for k in data.dtype.names}
+
+
+def read_taichi_series(nc: Path) -> dict:
+    os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
+    import xarray as xr  # noqa: PLC0415
+    with xr.open_dataset(nc) as ds:
+        return {k: np.asarray(ds[k].values) for k in
+                ("time", "tube_z", "column_height", "bed_height", "tube_mean_vz") if k in ds}
+
+
+def period_numbers(s: dict, T: float, period: int = 0) -> dict:
+    t = s["time"]
+    sel = (t >= period * T) & (t <= (period + 1) * T)
+    if not sel.any():
+        return {}
+    tt = t[sel]
+    hc, bed, vz = s["column_height"][sel], s["bed_height"][sel], s["tube_mean_vz"][sel]
+    k = int(np.nanargmax(hc))
+    # time mean of v_z over the period (trapezoid over the samples)
+    vz_mean = float(np.trapezoid(vz, tt) / (tt[-1] - tt[0])) if tt.size > 1 else float(vz[0])
+    return {"H_c_peak_mm": 1e3 * float(hc[k]), "t_peak_T": float(tt[k] / T),
+            "H_c_min_mm": 1e3 * float(np.nanmin(hc)), "H_c_end_mm": 1e3 * float(hc[-1]),
+            "H_c_mean_mm": 1e3 * float(np.trapezoid(hc, tt) / (tt[-1] - tt[0])),
+            "bed_mean_mm": 1e3 * float(np.trapezoid(bed, tt) / (tt[-1] - tt[0])),
+            "bed_min_mm": 1e3 * float(np.nanmin(bed)), "bed_max_mm": 1e3 * float(np.nanmax(bed)),
+            "vz_mean_mm_s": 1e3 * vz_mean, "vz_max_mm_s": 1e3 * float(np.nanmax(vz)),
+            "vz_min_mm_s": 1e3 * float(np.nanmin(vz)), "samples": int(sel.sum())}
+
+
+def cmd_plot(args) -> None:
+    import matplotlib  # noqa: PLC0415
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    out = Path(args.out)
+    meta = json.loads((out / "meta.json").read_text())
+    drive = Drive(meta["spec"]["vibration"])
+    T = drive.T
+    lam = read_lammps_series(out)
+    tai = read_taichi_series(Path(args.taichi)) if args.taichi and Path(args.taichi).is_file() else None
+    fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
+    tl = lam["time"] / T
+    labels = ("LAMMPS (granular, tube frame)", "taichi_dem")
+    axes[0].plot(tl, 1e3 * lam["column_height"], "C0-", label=labels[0])
+    axes[1].plot(tl, 1e3 * lam["bed_height"], "C0-", label=labels[0])
+    axes[2].plot(tl, 1e3 * lam["tube_mean_vz"], "C0-", label=labels[0])
+    if tai is not None:
+        tt = tai["time"] / T
+        axes[0].plot(tt, 1e3 * tai["column_height"], "C3--", label=labels[1])
+        axes[1].plot(tt, 1e3 * tai["bed_height"], "C3--", label=labels[1])
+        axes[2].plot(tt, 1e3 * tai["tube_mean_vz"], "C3--", label=labels[1])
+    tfine = np.linspace(0, tl.max() * T, 400)
+    axes[0].plot(tfine / T, 1e3 * drive.z(tfine), color="0.6", lw=0.8, label="tube's lower end")
+    axes[2].plot(tfine / T, 1e3 * drive.v(tfine), color="0.6", lw=0.8, label="tube velocity")
+    axes[0].set_ylabel("column height $H_c$ [mm]")
+    axes[1].set_ylabel("outside bed height [mm]")
+    axes[2].set_ylabel("tube grains' mean $v_z$ [mm/s]")
+    axes[2].set_xlabel("$t/T$")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+    n = meta["n_particles"]
+    fig.suptitle(f"Cross-check, deep bed ({n} spheres, rolling friction off): LAMMPS vs taichi_dem",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(args.fig, dpi=130)
+    print(f"wrote {args.fig}")
+    numbers = {"lammps": {p: period_numbers(lam, T, p) for p in range(int(math.ceil(tl.max() - 1e-9)))}}
+    if tai is not None:
+        numbers["taichi"] = {p: period_numbers(tai, T, p) for p in range(int(math.ceil(tai["time"].max() / T - 1e-9)))}
+    numbers["lammps_t0"] = {k: float(lam[k][0]) for k in ("column_height", "bed_height")}
+    if tai is not None:
+        numbers["taichi_t0"] = {k: float(tai[k][0]) for k in ("column_height", "bed_height")}
+    (out / "numbers.json").write_text(json.dumps(numbers, indent=1))
+    print(json.dumps(numbers, indent=1))
+
+
+def cmd_all(args) -> None:
+    cmd_write(args)
+    cmd_run(args)
+    cmd_analyse(args)
+    if args.taichi and Path(args.taichi).is_file():
+        cmd_plot(args)
+
+
+# ----------------------------------------------------------------------------------------
+# wall tests and a development packing
+# ----------------------------------------------------------------------------------------
+
+def _hertz_wall(c: dict, delta: float, r_eff: float | None = None) -> float:
+    return c["hertz_factor"] * math.sqrt(r_eff or c["R"]) * delta**1.5
+
+
+def cmd_walltest(args) -> None:
+    """Single grains at known overlaps with every wall, no gravity, no drive, 'run 0':
+    the normal force LAMMPS reports against rho_pw delta^1.5 (our law), and the wall
+    velocity of a moving region intersect (lab frame) against a moving single region."""
+    spec = load_spec(args.spec)
+    spec = json.loads(json.dumps(spec))
+    c = constants(spec)
+    geo = geometry(spec)
+    R = c["R"]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    d = 0.2 * R  # the overlap we set up
+    s2 = math.sqrt(0.5)
+    cases = [  # name, x, z, expected overlap (0 = no contact), wall
+        ("floor", 0.0065, geo["bottom"] + R - d, d),
+        ("silo side", geo["silo_r"] - R + d, 0.01, d),
+        ("tube inner face", geo["r_in"] - R + d, 0.02, d),
+        ("tube outer face", geo["r_out"] + R - d, 0.02, d),
+        ("tube rim (below)", 0.5 * (geo["r_in"] + geo["r_out"]), geo["z_lo"] - R + d, d),
+        ("inner edge (r<r_in, z<z_lo, 45 deg)", geo["r_in"] - (R - d) * s2, geo["z_lo"] - (R - d) * s2, d),
+        ("inner edge, r=r_in-0.3R, z=z_lo-0.3R", geo["r_in"] - 0.3 * R, geo["z_lo"] - 0.3 * R, R - math.hypot(0.3 * R, 0.3 * R)),
+        ("outer edge (45 deg)", geo["r_out"] + (R - d) * s2, geo["z_lo"] - (R - d) * s2, d),
+        ("bore, below the end, r=r_in-0.5R z=z_lo-0.9R", geo["r_in"] - 0.5 * R, geo["z_lo"] - 0.9 * R, 0.0),
+        ("bore centre just above the end", 0.0, geo["z_lo"] + 0.1 * R, 0.0),
+        ("below the bore, near the axis", 0.001, geo["z_lo"] - 0.5 * R, 0.0),
+    ]
+    # place each grain at its own azimuth so that grains do not touch one another
+    x = []
+    for k, (_, rr, zz, _) in enumerate(cases):
+        phi = 2 * math.pi * k / len(cases)
+        x.append((rr * math.cos(phi), rr * math.sin(phi), zz))
+    x = np.array(x)
+    csv = out / "walltest.csv"
+    with open(csv, "w") as fh:
+        fh.write("x,y,z,radius\n")
+        for p in x:
+            fh.write(f"{p[0]:.17g},{p[1]:.17g},{p[2]:.17g},{R:.17g}\n")
+    pad = 2 * R
+    box = [-geo["silo_r"] - pad, geo["silo_r"] + pad, -geo["silo_r"] - pad, geo["silo_r"] + pad,
+           geo["bottom"] - 0.02, geo["top"] + 0.1]
+    write_data(out / "packing.data", x, np.full(len(x), R), spec["particles"]["density"], box)
+    still = Drive({"amplitude": 0.0, "frequency": spec["vibration"]["frequency"]})
+    text = lammps_input(spec, c, still, 0, 1, 1, args.tube_scale, True, dump="walltest.dump", static_test=True)
+    text = text.replace("id x y z vz radius", "id x y z fx fy fz")
+    (out / "in.walltest").write_text(text)
+    run_lammps(out, "in.walltest", "log.walltest", "screen.walltest")
+    step, arr = next(read_dump(out / "walltest.dump"))
+    print(f"{'case':48s} {'|F| LAMMPS [N]':>15s} {'ours rho delta^1.5':>19s} {'ratio':>7s}")
+    rows = []
+    for k, (name, _, _, dlt) in enumerate(cases):
+        f = float(np.linalg.norm(arr[k, 4:7]))
+        ref = _hertz_wall(c, dlt) if dlt > 0 else 0.0
+        ratio = f / ref if ref > 0 else float("nan")
+        rows.append((name, f, ref, ratio))
+        print(f"{name:48s} {f:15.6g} {ref:19.6g} {ratio:7.4f}")
+    # the moving intersect (lab frame, as the issue proposed): does the contact see the wall's velocity?
+    lab = out / "lab_frame"
+    lab.mkdir(exist_ok=True)
+    xi = np.array([[geo["r_in"] - R + d, 0.0, 0.02]])
+    write_data(lab / "packing.data", xi, np.array([R]), spec["particles"]["density"], box)
+    vib = spec["vibration"]
+    lines = [
+        "units si", "atom_style sphere", "boundary f f f", "comm_modify vel yes", "read_data packing.data",
+        "pair_style granular",
+        f"pair_coeff * * hertz/material {c['E_pair']:.10g} {c['eta_pp']:.10g} {c['nu']:.10g} tangential mindlin {c['kt']:.10g} 1.0 {c['mu_s_pp']} damping viscoelastic limit_damping",
+        f"timestep {c['dt']:.17g}",
+        f"variable zt equal {vib['amplitude']}*sin(2*PI*{vib['frequency']}*time)",
+        f"region tA cylinder z 0 0 {geo['r_out']} {geo['z_lo']} {geo['z_hi']} side in move NULL NULL v_zt units box",
+        f"region tB cylinder z 0 0 {geo['r_in']} {geo['z_lo'] - 1} {geo['z_hi'] + 1} side out move NULL NULL v_zt units box",
+        "region tube intersect 2 tA tB side out",
+        f"region bore cylinder z 0 0 {geo['r_in']} {geo['z_lo']} {geo['z_hi']} side in open 1 open 2 move NULL NULL v_zt units box",
+        "group g1 id 1",
+        wall_fix("wt", "tube", c, c["mu_s_pw"]),
+        "fix nve all nve/sphere",
+        "dump d all custom 1 lab.dump id x y z fx fy fz",
+        "run 3",
+        "unfix wt",
+        "undump d",
+        wall_fix("wb", "bore", c, c["mu_s_pw"]),
+        "dump d2 all custom 1 lab2.dump id x y z fx fy fz",
+        "run 3",
+    ]
+    (lab / "in.lab").write_text("\n".join(lines) + "\n")
+    run_lammps(lab, "in.lab", "log.lab", "screen.lab")
+    fz_int = [a[0, 6] for _, a in read_dump(lab / "lab.dump")]
+    fz_one = [a[0, 6] for _, a in read_dump(lab / "lab2.dump")]
+    print("moving tube, grain at rest against its inner face (lab frame), F_z per step [N]:")
+    print("  region intersect (annulus): ", " ".join(f"{v:.3g}" for v in fz_int))
+    print("  single open cylinder (bore):", " ".join(f"{v:.3g}" for v in fz_one))
+    (out / "walltest.json").write_text(json.dumps({"cases": rows, "fz_intersect": fz_int,
+                                                   "fz_single": fz_one}, indent=1))
+
+
+def cmd_devpack(args) -> None:
+    """A small packing for development: jittered lattice in the silo (tube at rest), settled
+    in LAMMPS with the same contact law (plus fix viscous to settle faster)."""
+    spec = load_spec(args.spec)
+    spec = json.loads(json.dumps(spec))
+    spec["silo"]["bottom"] = args.floor
+    c = constants(spec)
+    geo = geometry(spec)
+    R = c["R"]
+    rng = np.random.default_rng(1)
+    a = 2.2 * R
+    pts = []
+    zs = np.arange(geo["bottom"] + 1.2 * R, args.fill_top + args.loose, a)
+    xs = np.arange(-geo["silo_r"] + 1.2 * R, geo["silo_r"] - 1.2 * R + 1e-12, a)
+    for z in zs:
+        for xx in xs:
+            for yy in xs:
+                r = math.hypot(xx, yy)
+                if r > geo["silo_r"] - 1.2 * R:
+                    continue
+                if z > geo["z_lo"] - 1.2 * R and geo["r_in"] - 1.2 * R < r < geo["r_out"] + 1.2 * R:
+                    continue
+                pts.append((xx, yy, z))
+    pts = np.array(pts) + rng.uniform(-0.08 * R, 0.08 * R, (len(pts), 3))
+    work = Path(args.work)
+    work.mkdir(parents=True, exist_ok=True)
+    pad = 2 * R
+    box = [-geo["silo_r"] - pad, geo["silo_r"] + pad, -geo["silo_r"] - pad, geo["silo_r"] + pad,
+           geo["bottom"] - 0.02, geo["top"] + 0.1]
+    write_data(work / "packing.data", pts, np.full(len(pts), R), spec["particles"]["density"], box)
+    still = Drive({"amplitude": 0.0, "frequency": 10.0})
+    n = int(round(args.settle / c["dt"]))
+    text = lammps_input(spec, c, still, n, n, max(1, n // 10), "inner", True, dump="settled.dump")
+    text = text.replace("fix nve all nve/sphere", f"fix nve all nve/sphere\nfix visc all viscous {args.viscous * c['m']:.6g}")
+    (work / "in.devpack").write_text(text)
+    wall = run_lammps(work, "in.devpack", "log.devpack", "screen.devpack")
+    frames = list(read_dump(work / "settled.dump"))
+    _, arr = frames[-1]
+    keep = arr[:, 3] < args.fill_top  # level the bed
+    with open(args.out, "w") as fh:
+        fh.write("x,y,z,radius\n")
+        for row in arr[keep]:
+            fh.write(f"{row[1]:.17g},{row[2]:.17g},{row[3]:.17g},{R:.17g}\n")
+    print(f"{len(pts)} placed, {keep.sum()} kept below z = {args.fill_top} -> {args.out} ({wall:.0f} s)")
+
+
+# ----------------------------------------------------------------------------------------
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+
+    def common(p, packing=False, out=True):
+        p.add_argument("--spec", default=None, help="run spec JSON (default registry/deep/baseline.json, "
+                       "else the built-in deep-bed numbers)")
+        if packing:
+            p.add_argument("--packing", required=True, help="CSV with header x,y,z,radius [m]")
+        if out:
+            p.add_argument("--out", default="/work/runs/deep_crosscheck_lammps", help="work directory")
+        p.add_argument("--periods", type=float, default=2.0)
+        p.add_argument("--dumps-per-period", type=int, default=50)
+        p.add_argument("--tube-scale", choices=("inner", "none"), default="inner",
+                       help="undo LAMMPS's curvature of the tube's inner face (README.md)")
+        p.add_argument("--no-edge", action="store_true", help="leave out the inner-edge wall")
+        p.add_argument("--taichi", default="/work/runs/deep_crosscheck_taichi/timeseries.nc")
+        p.add_argument("--fig", default=str(REPO / "docs" / "figures" / "crosscheck_deep.png"))
+
+    p = sub.add_parser("params")
+    p.add_argument("--spec", default=None)
+    for name in ("write", "all"):
+        common(sub.add_parser(name), packing=True)
+    for name in ("run", "analyse", "plot"):
+        common(sub.add_parser(name))
+    p = sub.add_parser("walltest")
+    common(p)
+    p.set_defaults(out="/tmp/crosscheck_walltest")
+    p = sub.add_parser("devpack")
+    p.add_argument("--spec", default=None)
+    p.add_argument("--out", required=True)
+    p.add_argument("--work", default="/tmp/crosscheck_devpack")
+    p.add_argument("--floor", type=float, default=-0.010, help="silo floor z [m] of the small system")
+    p.add_argument("--fill-top", type=float, default=0.010, help="level of the bed [m]")
+    p.add_argument("--loose", type=float, default=0.006, help="extra lattice height above the level [m]")
+    p.add_argument("--settle", type=float, default=0.15, help="settling time [s]")
+    p.add_argument("--viscous", type=float, default=20.0, help="fix viscous gamma / m [1/s]")
+    args = ap.parse_args(argv)
+    if args.cmd == "params":
+        spec = load_spec(args.spec)
+        c = constants(spec)
+        print(f"spec: {spec['_source']}")
+        print(json.dumps(c, indent=1))
+        print(check_against_engine(args.spec, c))
+        return
+    {"write": cmd_write, "run": cmd_run, "analyse": cmd_analyse, "plot": cmd_plot, "all": cmd_all,
+     "walltest": cmd_walltest, "devpack": cmd_devpack}[args.cmd](args)
+
+
+if __name__ == "__main__":
+    main()
