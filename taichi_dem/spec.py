@@ -246,11 +246,11 @@ class RunSpec(_Strict):
                              f"{IMMERSION_DIAMETERS} diameters above the tube's lower end at the top of its "
                              f"stroke (z = {top_of_stroke:.4g} m), so the tube would leave the bed; add "
                              f"particles, or set tube.may_leave_bed = true for the shallow regime")
-        need = level + drive.highest + thrown_height(drive, self.gravity, d)
+        need = geo.tube_z_hi + drive.highest + thrown_height(drive, self.gravity, d)
         if geo.top < need:
             raise ValueError(f"silo.height: the domain top (z = {geo.top:.4g} m) must reach z = {need:.4g} m: "
-                             f"the bed top plus the stroke plus the height a grain thrown up at "
-                             f"{THROW_FACTOR:g} x the tube's peak speed reaches")
+                             f"the tube's top at the top of its stroke (a column may climb that far) plus the "
+                             f"height a grain thrown up from there at {THROW_FACTOR:g} x the tube's peak speed reaches")
         if any(p >= self.vibration.periods for p in self.output.tracer_periods):
             raise ValueError("output.tracer_periods: every tracer set must be chosen before the run ends")
 

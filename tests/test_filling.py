@@ -66,3 +66,39 @@ def test_levelled_surfaces_inside_and_outside_agree(beds):
     bed = beds["random"]
     d = 0.0012
     assert abs(float(bed["bed_surface_inside_m"]) - float(bed["bed_surface_outside_m"])) < 2 * d
+
+
+def test_a_packing_file_starts_the_bed(tmp_path, cache_dir):
+    """A settled packing written to CSV and to a LAMMPS data file and read back by
+    filling.method = file gives the same bed, within the brief settling's creep."""
+    from taichi_dem.packing_files import write_csv, write_lammps_data
+
+    from conftest import TINY
+
+    spec = load_spec(TINY)
+    bed = fill(spec, cache_dir)
+    d = spec.particles.diameter
+    write_csv(tmp_path / "bed.csv", bed["x"], bed["radius"])
+    geo = Geometry.of(spec)
+    write_lammps_data(tmp_path / "bed.data", bed["x"], bed["radius"], spec.particles.density,
+                      (-geo.silo_radius, -geo.silo_radius, geo.bottom), (geo.silo_radius, geo.silo_radius, geo.top))
+    for name in ("bed.csv", "bed.data"):
+        again = fill(load_spec(TINY, ["filling.method=file", f"filling.file={tmp_path / name}", "filling.level=false"]),
+                     tmp_path / f"cache-{name}")
+        moved = np.linalg.norm(again["x"] - bed["x"], axis=1)
+        assert np.median(moved) < 0.01 * d and moved.max() < 0.5 * d, name
+
+
+def test_a_bad_packing_file_is_refused_naming_the_field(tmp_path, cache_dir):
+    from taichi_dem.filling import FillError
+    from taichi_dem.packing_files import write_csv
+
+    from conftest import TINY
+
+    spec = load_spec(TINY)
+    x = fill(spec, cache_dir)["x"].copy()
+    x[1] = x[0] + [0.2 * spec.particles.diameter, 0.0, 0.0]  # a deep overlap
+    write_csv(tmp_path / "bad.csv", x, np.full(len(x), 0.5 * spec.particles.diameter))
+    bad = load_spec(TINY, ["filling.method=file", f"filling.file={tmp_path / 'bad.csv'}", "filling.level=false"])
+    with pytest.raises(FillError, match=r"filling.file: .*overlap"):
+        fill(bad, tmp_path / "cache")

@@ -1,10 +1,14 @@
-"""The phenomenon itself (docs/RESULTS.md), at the reduced scale: slow, run with -m slow.
+"""The phenomenon itself, slow: run with -m slow (about 20 minutes on 2 cores).
 
-The baseline's column must climb at least 5 diameters above the outside bed within 6
-periods; with frictionless silo walls it must not rise (period mean at most 1 d over the
-last three periods). About 8 minutes on 2 cores.
+- The deep case (registry/deep/baseline.json, docs/RESULTS.md): over a short window of 3
+  periods the column must stand above the outside bed (period-mean rise at least 2 d in
+  every period) and H_c must be defined at every sample.
+- The shallow reduced case (registry/reduced/): the baseline's column must climb at least
+  5 diameters above the outside bed within 6 periods; with frictionless silo walls it
+  must not rise (period mean at most 1 d over the last three periods).
 """
 
+import numpy as np
 import pytest
 
 import analysis as an
@@ -17,6 +21,14 @@ pytestmark = pytest.mark.slow
 def rise_in_diameters(run_dir):
     run = an.load_run(run_dir)
     return (an.period_average(run.series.capillary_rise, run.period) / run.diameter).values
+
+
+def test_deep_column_rises_above_the_outside_bed(tmp_path, cache_dir):
+    res = run_cli("--out", str(tmp_path / "deep"), "--set", "vibration.periods=3", "--set", "output.tracer_periods=[0]",
+                  spec=REGISTRY / "deep" / "baseline.json")
+    assert res.returncode == 0, res.stderr
+    assert np.isfinite(an.load_run(tmp_path / "deep").series.column_height).all()
+    assert rise_in_diameters(tmp_path / "deep").min() >= 2.0
 
 
 def test_capillary_rise_in_baseline_and_none_without_wall_friction(tmp_path, cache_dir):

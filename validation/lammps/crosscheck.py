@@ -48,6 +48,12 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
 HEX_PACKING_2D = math.pi / (2.0 * math.sqrt(3.0))  # as taichi_dem/observables.py
 
+
+def start_step(dump_every: int) -> int:
+    """The LAMMPS step at t = 0: a multiple of the dump interval (dumps on the sample grid),
+    after a 'run 0' one step earlier that primes the moving regions (lammps_input)."""
+    return 1000 * dump_every
+
 # The deep-bed system of the brief, used while registry/deep/baseline.json does not exist.
 DEEP_DEFAULT = {
     "name": "deep_baseline (built-in default of validation/lammps/crosscheck.py)",
@@ -209,21 +215,23 @@ class Drive:
         return ds
 
     def lammps_variables(self) -> list[str]:
-        """Equal-style variables: zt (tube displacement), vt (its velocity), at (acceleration)."""
+        """Equal-style variables of the drive time v_tt: zt (tube displacement), vt (its
+        velocity), at (its acceleration)."""
         A_s, A_c, w = f"{self.a_sin:.17g}", f"{self.a_cos:.17g}", f"{self.w:.17g}"
-        s = f"({A_s}*sin({w}*time)+{A_c}*(1.0-cos({w}*time)))"
-        ds = f"({w}*({A_s}*cos({w}*time)+{A_c}*sin({w}*time)))"
-        dds = f"({w}*{w}*(-{A_s}*sin({w}*time)+{A_c}*cos({w}*time)))"
+        s = f"({A_s}*sin({w}*v_tt)+{A_c}*(1.0-cos({w}*v_tt)))"
+        ds = f"({w}*({A_s}*cos({w}*v_tt)+{A_c}*sin({w}*v_tt)))"
+        dds = f"({w}*{w}*(-{A_s}*sin({w}*v_tt)+{A_c}*cos({w}*v_tt)))"
         if self.t_ramp > 0:
             tr = f"{self.t_ramp:.17g}"
-            e = f"ternary(time<{tr},time/{tr},1.0)"
-            de = f"ternary(time<{tr},1.0/{tr},0.0)"
+            e = f"ternary(v_tt<{tr},v_tt/{tr},1.0)"
+            de = f"ternary(v_tt<{tr},1.0/{tr},0.0)"
             z = f"{e}*{s}"
             v = f"{de}*{s}+{e}*{ds}"
             a = f"2.0*{de}*{ds}+{e}*{dds}"
         else:
             z, v, a = s, ds, dds
-        return [f'variable zt equal "{z}"', f'variable vt equal "{v}"', f'variable at equal "{a}"']
+        return [f'variable zt equal "v_on*{z}"', f'variable vt equal "v_on*({v})"',
+                f'variable at equal "v_on*({a})"']
 
 
 # ----------------------------------------------------------------------------------------
@@ -241,13 +249,21 @@ def read_csv_packing(path) -> tuple[np.ndarray, np.ndarray]:
     return x, np.asarray(cols["radius"], dtype=float)
 
 
-def write_data(path: Path, x: np.ndarray, radius: np.ndarray, density: float, box: list) -> None:
+def write_data(path: Path, x: np.ndarray, radius: np.ndarray, density: float, box: list,
+               v: np.ndarray | None = None, w: np.ndarray | None = None) -> None:
+    """atom_style sphere data file: 'id type diameter density x y z' (+ Velocities
+    'id vx vy vz wx wy wz' when v is given)."""
     lines = ["LAMMPS data file: taichi_dem packing (validation/lammps/crosscheck.py)", "",
              f"{len(x)} atoms", "1 atom types", "",
              f"{box[0]:.9g} {box[1]:.9g} xlo xhi", f"{box[2]:.9g} {box[3]:.9g} ylo yhi",
              f"{box[4]:.9g} {box[5]:.9g} zlo zhi", "", "Atoms # sphere", ""]
     for i, (p, r) in enumerate(zip(x, radius), start=1):
         lines.append(f"{i} 1 {2.0 * r:.17g} {density:.17g} {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}")
+    if v is not None:
+        w = np.zeros_like(v) if w is None else w
+        lines += ["", "Velocities", ""]
+        for i, (a, b) in enumerate(zip(v, w), start=1):
+            lines.append(f"{i} {a[0]:.17g} {a[1]:.17g} {a[2]:.17g} {b[0]:.17g} {b[1]:.17g} {b[2]:.17g}")
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -259,67 +275,149 @@ def wall_fix(fid: str, region: str, c: dict, mu: float, scale: float = 1.0, grou
             f"{c['x_gammat']:.10g} {mu:.10g} damping viscoelastic limit_damping region {region}")
 
 
+def vibration_dt(spec: dict, c: dict) -> tuple[float, int, int]:
+    """(dt, steps per sample, samples per period) of the vibrating run, as taichi_dem/run.py's
+    Schedule: a whole number of steps per sample, dt <= derive(spec).dt."""
+    sps = spec.get("output", {}).get("samples_per_period", 50)
+    T = 1.0 / spec["vibration"]["frequency"]
+    per_sample = max(1, math.ceil(T / c["dt"] / sps))
+    return T / (per_sample * sps), per_sample, sps
+
+
+def settle_params(spec: dict, c: dict) -> dict:
+    """taichi_dem/filling.py's settle(): chunks of 2 ms at derive(spec).dt; stop when the rms
+    speed < filling.settle_velocity and t > 0.01 s; give up after filling.max_settle_time."""
+    fill = spec.get("filling", {})
+    return {"dt": c["dt"], "every": max(1, int(round(0.002 / c["dt"]))),
+            "v_settle": fill.get("settle_velocity", 0.005), "t_min": 0.01,
+            "max_steps": int(round(fill.get("max_settle_time", 1.0) / c["dt"]))}
+
+
 def lammps_input(spec: dict, c: dict, drive: Drive, n_steps: int, dump_every: int,
                  thermo_every: int, tube_scale: str = "inner", edge: bool = True,
-                 dump: str = "dump.xyz", static_test: bool = False) -> str:
-    """The input script (tube frame; module docstring)."""
+                 dump: str = "dump.xyz", static_test: bool = False, frame: str = "tube",
+                 tube_model: str = "annulus", dt: float | None = None,
+                 settle: dict | None = None) -> str:
+    """The input script.
+
+    frame = "tube" (the production setup, module docstring) or "lab" (silo at rest, tube
+    regions with ``move``; with tube_model = "annulus" this reproduces the wall-velocity
+    defect of a moving region intersect). tube_model = "annulus" (the solid annulus: region
+    intersect + the inner-edge band) or "faces" (two open cylinders r_in and r_out, no rim:
+    a simplified tube that single regions can express in both frames, used by frametest).
+    Dumped z and v_z are in the chosen frame. ``dt``: the vibrating run's step (default
+    derive(spec).dt). ``settle``: settle_params() to settle the packing first with the
+    tube at rest (as taichi_dem does with a packing file), or None to start at once.
+    """
+    dt = c["dt"] if dt is None else dt
     geo = geometry(spec)
     g = spec["gravity"]
     eps = 1.0e-6 * c["R"]  # height of the open band that carries the tube's inner edge
     eta = 1.0e-9           # shrink of the quadrant that selects the grains below the bore
     scale_tube = {"inner": c["f_inner"], "none": 1.0}[tube_scale]
+    tube_move = " move NULL NULL v_zt" if frame == "lab" else ""
+    silo_move = " move NULL NULL v_ms" if frame == "tube" else ""
     out = [
-        "# generated by validation/lammps/crosscheck.py -- tube frame (see README.md)",
+        f"# generated by validation/lammps/crosscheck.py -- {frame} frame, tube '{tube_model}' (README.md)",
         "units si", "atom_style sphere", "boundary f f f", "newton on", "comm_modify vel yes",
         "read_data packing.data",
         f"neighbor {0.2 * 2 * c['R']:.10g} bin", "neigh_modify delay 0 every 1 check yes",
-        f"timestep {c['dt']:.17g}",
+        f"timestep {dt:.17g}",
+        "# drive time t = (step - step0) dt: -dt during a 'run 0' at step0 - 1 that primes the moving regions'",
+        "# previous position (a region's velocity is (d_n - d_n-1)/dt, and 0 at step 0); the drive is",
+        "# off (on = 0) while the packing settles",
+        f"variable tt equal (step-{start_step(dump_every)})*{dt:.17g}",
+        f"variable on equal {0 if settle else 1}",
         *drive.lammps_variables(),
         "variable ms equal -v_zt            # silo displacement in the tube frame",
-        f"variable gz equal {g:.17g}+v_at     # gravity + tube acceleration (fictitious force)",
+        (f"variable gz equal {g:.17g}+v_at     # gravity + tube acceleration (fictitious force)"
+         if frame == "tube" else f"variable gz equal {g:.17g}"),
         # pair: rolling friction off (no 'rolling' keyword = none), twisting none
-        f"pair_style granular",
+        "pair_style granular",
         (f"pair_coeff * * hertz/material {c['E_pair']:.10g} {c['eta_pp']:.10g} {c['nu']:.10g} "
          f"tangential mindlin {c['kt_lammps']:.10g} {c['x_gammat']:.10g} {c['mu_s_pp']:.10g} "
          f"damping viscoelastic limit_damping"),
-        "# silo floor and side wall: single regions that move by -z_tube(t) (wall velocity from move)",
-        f"region floor plane 0 0 {geo['bottom']:.10g} 0 0 1 side in move NULL NULL v_ms units box",
+        "# silo floor and side wall: single regions (in the tube frame they move by -z_tube(t))",
+        f"region floor plane 0 0 {geo['bottom']:.10g} 0 0 1 side in{silo_move} units box",
         (f"region side cylinder z 0 0 {geo['silo_r']:.10g} {geo['bottom'] - 0.05:.10g} "
-         f"{geo['top'] + 0.5:.10g} side in open 1 open 2 move NULL NULL v_ms units box"),
+         f"{geo['top'] + 0.5:.10g} side in open 1 open 2{silo_move} units box"),
         wall_fix("wfloor", "floor", c, c["mu_s_pw"]),
         wall_fix("wside", "side", c, c["mu_s_pw"], c["f_silo"]),
-        "# the tube (at rest in this frame): solid annulus = inside r_out AND outside r_in",
-        f"region tA cylinder z 0 0 {geo['r_out']:.10g} {geo['z_lo']:.10g} {geo['z_hi']:.10g} side in units box",
-        f"region tB cylinder z 0 0 {geo['r_in']:.10g} {geo['z_lo'] - 1.0:.10g} {geo['z_hi'] + 1.0:.10g} side out units box",
-        "region tube intersect 2 tA tB side out",
-        wall_fix("wtube", "tube", c, c["mu_s_pw"], scale_tube),
     ]
-    if edge:
+    if tube_model == "annulus":
         out += [
-            "# the inner lower edge, which region intersect misses (README.md): an open band at r_in",
-            "# whose nearest point is the edge, for the grains in the quadrant r < r_in, z < z_lo only",
-            (f"region eK cylinder z 0 0 {geo['r_in']:.10g} {geo['z_lo']:.10g} {geo['z_lo'] + eps:.10g} "
-             f"open 1 open 2 units box"),
-            (f"region eQ cylinder z 0 0 {geo['r_in'] - eta:.10g} {geo['z_lo'] - 1.0:.10g} "
-             f"{geo['z_lo'] - eta:.10g} side out units box"),
-            "region edge intersect 2 eK eQ side out",
-            wall_fix("wedge", "edge", c, c["mu_s_pw"]),
+            "# the tube: solid annulus = inside r_out AND outside r_in",
+            (f"region tA cylinder z 0 0 {geo['r_out']:.10g} {geo['z_lo']:.10g} {geo['z_hi']:.10g} "
+             f"side in{tube_move} units box"),
+            (f"region tB cylinder z 0 0 {geo['r_in']:.10g} {geo['z_lo'] - 1.0:.10g} {geo['z_hi'] + 1.0:.10g} "
+             f"side out{tube_move} units box"),
+            "region tube intersect 2 tA tB side out",
+            wall_fix("wtube", "tube", c, c["mu_s_pw"], scale_tube),
         ]
-    out += ["fix nve all nve/sphere"]
+        if edge:
+            out += [
+                "# the inner lower edge, which region intersect misses (README.md): an open band at r_in",
+                "# whose nearest point is the edge, for the grains in the quadrant r < r_in, z < z_lo only",
+                (f"region eK cylinder z 0 0 {geo['r_in']:.10g} {geo['z_lo']:.10g} {geo['z_lo'] + eps:.10g} "
+                 f"open 1 open 2{tube_move} units box"),
+                (f"region eQ cylinder z 0 0 {geo['r_in'] - eta:.10g} {geo['z_lo'] - 1.0:.10g} "
+                 f"{geo['z_lo'] - eta:.10g} side out{tube_move} units box"),
+                "region edge intersect 2 eK eQ side out",
+                wall_fix("wedge", "edge", c, c["mu_s_pw"]),
+            ]
+    elif tube_model == "faces":
+        out += [
+            "# simplified tube for the frame test: inner and outer faces as open cylinders, no rim",
+            (f"region tin cylinder z 0 0 {geo['r_in']:.10g} {geo['z_lo']:.10g} {geo['z_hi']:.10g} "
+             f"side in open 1 open 2{tube_move} units box"),
+            (f"region tout cylinder z 0 0 {geo['r_out']:.10g} {geo['z_lo']:.10g} {geo['z_hi']:.10g} "
+             f"side out open 1 open 2{tube_move} units box"),
+            wall_fix("wtin", "tin", c, c["mu_s_pw"]),
+            wall_fix("wtout", "tout", c, c["mu_s_pw"]),
+        ]
+    else:
+        raise ValueError(tube_model)
+    out += ["fix nve all nve/sphere",
+            "thermo_style custom step time cpu v_zt v_vt ke atoms"]
     if not static_test:
+        out += ["fix grav all gravity v_gz vector 0 0 -1"]
+    if settle and not static_test:
         out += [
-            "fix grav all gravity v_gz vector 0 0 -1",
-            f"velocity all set 0.0 0.0 {-float(drive.v(0.0)):.17g} units box",
+            "# settle the packing with the tube at rest (taichi_dem/filling.py settle())",
+            f"timestep {settle['dt']:.17g}",
+            "compute kin all ke",
+            "variable vrms equal sqrt(2.0*c_kin/mass(all))",
+            f"variable settled equal (v_vrms<{settle['v_settle']:.10g})&&(step*dt>{settle['t_min']:.10g})",
+            f"thermo {settle['every']}",
+            "thermo_style custom step time cpu v_vrms ke atoms",
+            f"fix stop all halt {settle['every']} v_settled == 1 error continue",
+            f"run {settle['max_steps']}",
+            "unfix stop",
+            'print "SETTLED at step $(step) t = $(step*dt:%.6f) s, rms speed $(v_vrms:%.4e) m/s"',
+            "write_data settled.data",
+            f"timestep {dt:.17g}",
+            "variable on equal 1",
+            "thermo_style custom step time cpu v_zt v_vt ke atoms",
         ]
+    step0 = start_step(dump_every)
+    out += [f"reset_timestep {step0 - 1}", "run 0 post no", f"reset_timestep {step0}"]
+    if not static_test and frame == "tube":
+        out += ["variable vzn atom vz-v_vt    # every grain starts with v_z - v_tube(0) in the tube frame",
+                "velocity all set NULL NULL v_vzn units box"]
     out += [
-        "thermo_style custom step time cpu v_zt v_vt ke atoms",
         f"thermo {thermo_every}",
         "thermo_modify lost error norm no flush yes",
         f"dump d all custom {dump_every} {dump} id x y z vz radius",
-        "dump_modify d sort id format float %.10g",
+        "dump_modify d sort id format float %.12g first yes",
         f"run {n_steps}",
     ]
     return "\n".join(out) + "\n"
+
+
+def read_state_npz(path) -> dict:
+    """x, v, w, radius of a taichi_dem state (the fill cache npz, Engine.get_state)."""
+    with np.load(path) as d:
+        return {k: np.asarray(d[k]) for k in ("x", "v", "w", "radius")}
 
 
 def cmd_write(args) -> Path:
@@ -327,28 +425,44 @@ def cmd_write(args) -> Path:
     c = constants(spec)
     drive = Drive(spec["vibration"])
     geo = geometry(spec)
-    x, radius = read_csv_packing(args.packing)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    v = w = None
+    if args.start == "state":
+        st = read_state_npz(args.state)
+        x, radius, v, w = st["x"], st["radius"], st["v"], st["w"]
+        source = str(args.state)
+    else:
+        x, radius = read_csv_packing(args.packing)
+        source = str(args.packing)
     x = x.copy()
     x[:, 2] -= float(drive.z(0.0))  # tube frame (z_tube(0) = 0 for every start law)
     pad = 2.0 * c["R"]
     box = [-geo["silo_r"] - pad, geo["silo_r"] + pad, -geo["silo_r"] - pad, geo["silo_r"] + pad,
            geo["bottom"] - drive.A - 2 * drive.a_cos - 2 * pad, max(geo["top"], x[:, 2].max() + 0.05) + 0.1]
-    write_data(out / "packing.data", x, radius, spec["particles"]["density"], box)
+    write_data(out / "packing.data", x, radius, spec["particles"]["density"], box, v, w)
     T = drive.T
-    n_steps = int(round(args.periods * T / c["dt"]))
-    dump_every = max(1, int(round(T / args.dumps_per_period / c["dt"])))
-    thermo_every = max(1, int(round(T / 10 / c["dt"])))
+    dt, per_sample, sps = vibration_dt(spec, c)
+    if args.dt is not None:
+        dt, per_sample = args.dt, None
+    n_steps = int(round(args.periods * T / dt))
+    if per_sample and sps % args.dumps_per_period == 0:
+        dump_every = per_sample * (sps // args.dumps_per_period)  # on the run's sample grid
+    else:
+        dump_every = max(1, int(round(T / args.dumps_per_period / dt)))
+    thermo_every = max(1, int(round(T / 10 / dt)))
+    settle = settle_params(spec, c) if args.start == "settle" else None
     (out / "in.crosscheck").write_text(
-        lammps_input(spec, c, drive, n_steps, dump_every, thermo_every, args.tube_scale, not args.no_edge))
-    meta = {"spec": spec, "constants": c, "n_steps": n_steps, "dump_every": dump_every,
-            "periods": args.periods, "packing": str(args.packing), "n_particles": int(len(x)),
-            "tube_scale": args.tube_scale, "edge": not args.no_edge, "start": drive.start,
+        lammps_input(spec, c, drive, n_steps, dump_every, thermo_every, args.tube_scale, not args.no_edge,
+                     dt=dt, settle=settle))
+    meta = {"spec": spec, "constants": c, "dt": dt, "n_steps": n_steps, "dump_every": dump_every,
+            "periods": args.periods, "source": source, "start_mode": args.start, "settle": settle,
+            "n_particles": int(len(x)), "tube_scale": args.tube_scale, "edge": not args.no_edge,
+            "drive_start": drive.start, "frame": "tube", "step0": start_step(dump_every),
             "engine_check": check_against_engine(args.spec, c)}
     (out / "meta.json").write_text(json.dumps(meta, indent=1, default=float))
-    print(f"wrote {out / 'packing.data'} ({len(x)} particles), {out / 'in.crosscheck'}: "
-          f"{n_steps} steps of {c['dt']:.6g} s, dump every {dump_every} steps")
+    print(f"wrote {out / 'packing.data'} ({len(x)} particles from {source}), {out / 'in.crosscheck'}: "
+          f"{'settle, then ' if settle else ''}{n_steps} steps of {dt:.9g} s, dump every {dump_every} steps")
     print(meta["engine_check"])
     return out
 
@@ -437,17 +551,24 @@ def surface_sorted(z: np.ndarray, layer: float, radius: float) -> float:
     return float(zi + radius)
 
 
-def observables(arr: np.ndarray, t: float, spec: dict, drive: Drive) -> dict:
-    """One record, lab frame: the dump holds tube-frame z, v_z."""
+def to_lab(arr: np.ndarray, t: float, drive: Drive, frame: str = "tube") -> tuple[np.ndarray, np.ndarray]:
+    """Lab-frame z and v_z of a dump frame (columns id x y z vz ...)."""
+    if frame == "lab":
+        return arr[:, 3].copy(), arr[:, 4].copy()
+    return arr[:, 3] + float(drive.z(t)), arr[:, 4] + float(drive.v(t))
+
+
+def observables(arr: np.ndarray, t: float, spec: dict, drive: Drive, frame: str = "tube") -> dict:
+    """One record in the lab frame (the dump holds z, v_z of ``frame``)."""
     geo = geometry(spec)
     R = float(np.mean(arr[:, 5]))
     x, y = arr[:, 1], arr[:, 2]
-    z = arr[:, 3] + float(drive.z(t))
-    vz = arr[:, 4] + float(drive.v(t))
+    z, vz = to_lab(arr, t, drive, frame)
     r = np.hypot(x, y)
     tube_lo = geo["z_lo"] + float(drive.z(t))
-    inside = (r < geo["r_in"]) & (z >= tube_lo)
-    outside = (r > geo["r_out"]) & ~inside
+    core = r < geo["r_in"]                 # column region: the tube's core cylinder, any height
+    inside = core & (z >= tube_lo)         # the tube's grains (mean v_z): above its lower end
+    outside = r > geo["r_out"]
     disc = math.pi * R**2
     layer_in = HEX_PACKING_2D * math.pi * geo["r_in"] ** 2 / disc
     layer_out = HEX_PACKING_2D * (math.pi * geo["silo_r"] ** 2 - math.pi * geo["r_out"] ** 2) / disc
@@ -455,9 +576,10 @@ def observables(arr: np.ndarray, t: float, spec: dict, drive: Drive) -> dict:
     nz = int(math.ceil((geo["top"] - z0) / dz)) + 1
     return {
         "time": t, "tube_z": float(drive.z(t)), "tube_vz": float(drive.v(t)),
-        "column_height": surface_hist(z[inside], layer_in, z0, dz, nz, R),
+        "column_height": surface_hist(z[core], layer_in, z0, dz, nz, R),
         "bed_height": surface_hist(z[outside], layer_out, z0, dz, nz, R),
-        "column_height_sorted": surface_sorted(z[inside], layer_in, R),
+        "column_height_above_end": surface_hist(z[inside], layer_in, z0, dz, nz, R),
+        "column_height_sorted": surface_sorted(z[core], layer_in, R),
         "bed_height_sorted": surface_sorted(z[outside], layer_out, R),
         "tube_mean_vz": float(vz[inside].mean()) if inside.any() else float("nan"),
         "tube_particles": int(inside.sum()),
@@ -470,8 +592,10 @@ def cmd_analyse(args) -> Path:
     meta = json.loads((out / "meta.json").read_text())
     spec = meta["spec"]
     drive = Drive(spec["vibration"])
-    dt = meta["constants"]["dt"]
-    rows = [observables(arr, step * dt, spec, drive) for step, arr in read_dump(out / "dump.xyz")]
+    dt = meta.get("dt", meta["constants"]["dt"])
+    frame = meta.get("frame", "tube")
+    step0 = meta["step0"]
+    rows = [observables(arr, (step - step0) * dt, spec, drive, frame) for step, arr in read_dump(out / "dump.xyz")]
     keys = list(rows[0])
     path = out / "lammps_timeseries.csv"
     with open(path, "w") as fh:
@@ -507,14 +631,17 @@ def period_numbers(s: dict, T: float, period: int = 0) -> dict:
     tt = t[sel]
     hc, bed, vz = s["column_height"][sel], s["bed_height"][sel], s["tube_mean_vz"][sel]
     k = int(np.nanargmax(hc))
-    # time mean of v_z over the period (trapezoid over the samples)
-    vz_mean = float(np.trapezoid(vz, tt) / (tt[-1] - tt[0])) if tt.size > 1 else float(vz[0])
+
+    def tmean(y):  # time mean over the period's samples (trapezoid; NaN samples left out)
+        ok = np.isfinite(y)
+        if ok.sum() < 2:
+            return float("nan")
+        return float(np.trapezoid(y[ok], tt[ok]) / (tt[ok][-1] - tt[ok][0]))
     return {"H_c_peak_mm": 1e3 * float(hc[k]), "t_peak_T": float(tt[k] / T),
             "H_c_min_mm": 1e3 * float(np.nanmin(hc)), "H_c_end_mm": 1e3 * float(hc[-1]),
-            "H_c_mean_mm": 1e3 * float(np.trapezoid(hc, tt) / (tt[-1] - tt[0])),
-            "bed_mean_mm": 1e3 * float(np.trapezoid(bed, tt) / (tt[-1] - tt[0])),
+            "H_c_mean_mm": 1e3 * tmean(hc), "bed_mean_mm": 1e3 * tmean(bed),
             "bed_min_mm": 1e3 * float(np.nanmin(bed)), "bed_max_mm": 1e3 * float(np.nanmax(bed)),
-            "vz_mean_mm_s": 1e3 * vz_mean, "vz_max_mm_s": 1e3 * float(np.nanmax(vz)),
+            "vz_mean_mm_s": 1e3 * tmean(vz), "vz_max_mm_s": 1e3 * float(np.nanmax(vz)),
             "vz_min_mm_s": 1e3 * float(np.nanmin(vz)), "samples": int(sel.sum())}
 
 
@@ -606,7 +733,10 @@ def cmd_walltest(args) -> None:
         ("outer edge (45 deg)", geo["r_out"] + (R - d) * s2, geo["z_lo"] - (R - d) * s2, d),
         ("bore, below the end, r=r_in-0.5R z=z_lo-0.9R", geo["r_in"] - 0.5 * R, geo["z_lo"] - 0.9 * R, 0.0),
         ("bore centre just above the end", 0.0, geo["z_lo"] + 0.1 * R, 0.0),
-        ("below the bore, near the axis", 0.001, geo["z_lo"] - 0.5 * R, 0.0),
+        ("below the bore, near the axis", 0.0025, geo["z_lo"] - 0.5 * R, 0.0),
+        ("below the rim, r=r_in+0.05R z=z_lo-0.5R", geo["r_in"] + 0.05 * R, geo["z_lo"] - 0.5 * R, 0.5 * R),
+        ("below the bore, r=r_in-0.05R z=z_lo-0.5R", geo["r_in"] - 0.05 * R, geo["z_lo"] - 0.5 * R,
+         R - math.hypot(0.05 * R, 0.5 * R)),
     ]
     # place each grain at its own azimuth so that grains do not touch one another
     x = []
@@ -624,19 +754,25 @@ def cmd_walltest(args) -> None:
            geo["bottom"] - 0.02, geo["top"] + 0.1]
     write_data(out / "packing.data", x, np.full(len(x), R), spec["particles"]["density"], box)
     still = Drive({"amplitude": 0.0, "frequency": spec["vibration"]["frequency"]})
-    text = lammps_input(spec, c, still, 0, 1, 1, args.tube_scale, True, dump="walltest.dump", static_test=True)
+    text = lammps_input(spec, c, still, 0, 1, 1, args.tube_scale, not args.no_edge, dump="walltest.dump",
+                        static_test=True)
     text = text.replace("id x y z vz radius", "id x y z fx fy fz")
     (out / "in.walltest").write_text(text)
     run_lammps(out, "in.walltest", "log.walltest", "screen.walltest")
     step, arr = next(read_dump(out / "walltest.dump"))
-    print(f"{'case':48s} {'|F| LAMMPS [N]':>15s} {'ours rho delta^1.5':>19s} {'ratio':>7s}")
+    print(f"{'case':48s} {'|F| LAMMPS [N]':>15s} {'ours rho delta^1.5':>19s} {'ratio':>7s} "
+          f"{'direction (r, z)':>17s}")
     rows = []
     for k, (name, _, _, dlt) in enumerate(cases):
-        f = float(np.linalg.norm(arr[k, 4:7]))
+        fv = arr[k, 4:7]
+        f = float(np.linalg.norm(fv))
         ref = _hertz_wall(c, dlt) if dlt > 0 else 0.0
         ratio = f / ref if ref > 0 else float("nan")
-        rows.append((name, f, ref, ratio))
-        print(f"{name:48s} {f:15.6g} {ref:19.6g} {ratio:7.4f}")
+        rr = math.hypot(arr[k, 1], arr[k, 2])
+        fr = (fv[0] * arr[k, 1] + fv[1] * arr[k, 2]) / rr if rr > 0 else 0.0
+        dr, dz = (fr / f, fv[2] / f) if f > 0 else (0.0, 0.0)
+        rows.append((name, f, ref, ratio, dr, dz))
+        print(f"{name:48s} {f:15.6g} {ref:19.6g} {ratio:7.4f}   ({dr:+.3f}, {dz:+.3f})")
     # the moving intersect (lab frame, as the issue proposed): does the contact see the wall's velocity?
     lab = out / "lab_frame"
     lab.mkdir(exist_ok=True)
@@ -673,6 +809,47 @@ def cmd_walltest(args) -> None:
     print("  single open cylinder (bore):", " ".join(f"{v:.3g}" for v in fz_one))
     (out / "walltest.json").write_text(json.dumps({"cases": rows, "fz_intersect": fz_int,
                                                    "fz_single": fz_one}, indent=1))
+
+
+def cmd_frametest(args) -> None:
+    """The same packing and drive in the tube frame and in the lab frame, with a simplified
+    tube (two open cylinders, no rim) that single moving regions can express in both; the
+    lab-frame positions and velocities of all grains are compared frame by frame."""
+    spec = load_spec(args.spec)
+    c = constants(spec)
+    drive = Drive(spec["vibration"])
+    geo = geometry(spec)
+    x, radius = read_csv_packing(args.packing)
+    base = Path(args.out)
+    T = drive.T
+    n_steps = int(round(args.periods * T / c["dt"]))
+    dump_every = max(1, int(round(T / args.dumps_per_period / c["dt"])))
+    pad = 2.0 * c["R"]
+    box = [-geo["silo_r"] - pad, geo["silo_r"] + pad, -geo["silo_r"] - pad, geo["silo_r"] + pad,
+           geo["bottom"] - drive.A - 2 * pad, geo["top"] + 0.1]
+    frames = {}
+    for frame in ("tube", "lab"):
+        d = base / frame
+        d.mkdir(parents=True, exist_ok=True)
+        write_data(d / "packing.data", x, radius, spec["particles"]["density"], box)
+        (d / "in.crosscheck").write_text(lammps_input(spec, c, drive, n_steps, dump_every, dump_every,
+                                                      frame=frame, tube_model="faces"))
+        wall = run_lammps(d)
+        frames[frame] = list(read_dump(d / "dump.xyz"))
+        print(f"{frame} frame: {wall:.1f} s")
+    print(f"{'t/T':>6s} {'max|dz| [m]':>12s} {'max|dvz| [m/s]':>15s} {'dH_c [m]':>10s} {'d<vz> [m/s]':>12s}")
+    rows = []
+    for (s1, a1), (s2, a2) in zip(frames["tube"], frames["lab"]):
+        t = (s1 - start_step(dump_every)) * c["dt"]
+        z1, v1 = to_lab(a1, t, drive, "tube")
+        z2, v2 = to_lab(a2, t, drive, "lab")
+        o1 = observables(a1, t, spec, drive, "tube")
+        o2 = observables(a2, t, spec, drive, "lab")
+        row = (t / T, float(np.max(np.abs(z1 - z2))), float(np.max(np.abs(v1 - v2))),
+               o1["column_height"] - o2["column_height"], o1["tube_mean_vz"] - o2["tube_mean_vz"])
+        rows.append(row)
+        print(f"{row[0]:6.3f} {row[1]:12.3e} {row[2]:15.3e} {row[3]:10.2e} {row[4]:12.2e}")
+    (base / "frametest.json").write_text(json.dumps(rows, indent=1))
 
 
 def cmd_devpack(args) -> None:
@@ -731,7 +908,8 @@ def main(argv=None) -> None:
         p.add_argument("--spec", default=None, help="run spec JSON (default registry/deep/baseline.json, "
                        "else the built-in deep-bed numbers)")
         if packing:
-            p.add_argument("--packing", required=True, help="CSV with header x,y,z,radius [m]")
+            p.add_argument("--packing", default="/work/runs/deep_packing.csv",
+                           help="CSV with header x,y,z,radius [m]")
         if out:
             p.add_argument("--out", default="/work/runs/deep_crosscheck_lammps", help="work directory")
         p.add_argument("--periods", type=float, default=2.0)
@@ -740,6 +918,14 @@ def main(argv=None) -> None:
                        help="undo LAMMPS's curvature of the tube's inner face (README.md)")
         p.add_argument("--no-edge", action="store_true", help="leave out the inner-edge wall")
         p.add_argument("--taichi", default="/work/runs/deep_crosscheck_taichi/timeseries.nc")
+        p.add_argument("--start", choices=("settle", "state", "none"), default="settle",
+                       help="settle: settle the CSV packing with the tube at rest first, as taichi_dem "
+                            "does with a packing file (default); state: start from a taichi_dem state "
+                            "(--state npz: x, v, w; LAMMPS's contact history empty); none: vibrate the "
+                            "CSV packing at once")
+        p.add_argument("--state", default=None, help="taichi_dem state npz (the fill cache) for --start state")
+        p.add_argument("--dt", type=float, default=None,
+                       help="time step of the vibration (default: as taichi_dem/run.py, T / whole steps)")
         p.add_argument("--fig", default=str(REPO / "docs" / "figures" / "crosscheck_deep.png"))
 
     p = sub.add_parser("params")
@@ -751,6 +937,9 @@ def main(argv=None) -> None:
     p = sub.add_parser("walltest")
     common(p)
     p.set_defaults(out="/tmp/crosscheck_walltest")
+    p = sub.add_parser("frametest")
+    common(p, packing=True)
+    p.set_defaults(out="/tmp/crosscheck_frametest", periods=0.25)
     p = sub.add_parser("devpack")
     p.add_argument("--spec", default=None)
     p.add_argument("--out", required=True)
@@ -769,7 +958,7 @@ def main(argv=None) -> None:
         print(check_against_engine(args.spec, c))
         return
     {"write": cmd_write, "run": cmd_run, "analyse": cmd_analyse, "plot": cmd_plot, "all": cmd_all,
-     "walltest": cmd_walltest, "devpack": cmd_devpack}[args.cmd](args)
+     "walltest": cmd_walltest, "devpack": cmd_devpack, "frametest": cmd_frametest}[args.cmd](args)
 
 
 if __name__ == "__main__":
