@@ -41,29 +41,27 @@ def standard_error(per_period: xr.DataArray) -> xr.DataArray:
     return (per_period.std("period", ddof=1) / np.sqrt(n)).where(n >= 2)
 
 
-def stage_profile_errors(profiles: xr.Dataset, stages) -> xr.DataArray:
-    """Standard error over the periods of each stage of the per-period profiles, along
-    ``stage`` (the same stages and order as ``stage_profiles``)."""
+def _per_stage(profiles: xr.Dataset, stages, reduce, long_name: str) -> xr.DataArray:
+    """``reduce(profiles, selection)`` for each stage name, along a ``stage`` dimension."""
     rows, names = [], []
     for name, sel in _stage_selections(profiles, stages):
-        rows.append(standard_error(profiles["mean_vz"].where(sel, drop=True)))
+        rows.append(reduce(profiles, sel))
         names.append(name)
     if not rows:
         raise ValueError("no whole period of the profiles lies inside any stage")
     out = xr.concat(rows, dim="stage").assign_coords(stage=("stage", names))
-    out.attrs.update(units="m s-1", long_name="standard error over the stage's periods of the mean vertical velocity")
+    out.attrs.update(units="m s-1", long_name=long_name)
     return out
+
+
+def stage_profile_errors(profiles: xr.Dataset, stages) -> xr.DataArray:
+    """Standard error over the periods of each stage of the per-period profiles, along
+    ``stage`` (the same stages and order as ``stage_profiles``)."""
+    return _per_stage(profiles, stages, lambda p, sel: standard_error(p["mean_vz"].where(sel, drop=True)),
+                      "standard error over the stage's periods of the mean vertical velocity")
 
 
 def stage_profiles(profiles: xr.Dataset, stages) -> xr.DataArray:
     """One profile per stage name (Stage objects; all intervals of a name pooled), along a
     ``stage`` dimension, weighted by samples."""
-    rows, names = [], []
-    for name, sel in _stage_selections(profiles, stages):
-        rows.append(_pooled(profiles, sel))
-        names.append(name)
-    if not rows:
-        raise ValueError("no whole period of the profiles lies inside any stage")
-    out = xr.concat(rows, dim="stage").assign_coords(stage=("stage", names))
-    out.attrs.update(units="m s-1", long_name="mean vertical velocity in the tube")
-    return out
+    return _per_stage(profiles, stages, _pooled, "mean vertical velocity in the tube")

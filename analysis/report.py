@@ -20,6 +20,9 @@ from .stages import detect_stages, window_table
 from .tracers import acceleration_phases, oscillation_amplitude, phase_lag, tracer_kinematics
 
 
+TRACER_WINDOW = (5.0, 15.0)  # periods: the paper's window of Fig. 3 (with the tracer set chosen by its start)
+
+
 def _num(x):
     x = float(x)
     return None if math.isnan(x) else x
@@ -89,7 +92,7 @@ def report_run(run_dir: Path, out: Path) -> dict:
     summary, stages, (profs, errors) = summarize(run)
     written = []
     for name, fig in (("fig1_snapshot", fig_snapshot(run)), ("fig2_column_height", fig_column_height(run, stages)),
-                      ("fig3_tracers", fig_tracers(run))) + ((("fig4_profiles", fig_profiles(profs, run, errors)),) if profs is not None else ()):
+                      ("fig3_tracers", fig_tracers(run, TRACER_WINDOW if summary["periods"] >= TRACER_WINDOW[1] else None))) + ((("fig4_profiles", fig_profiles(profs, run, errors)),) if profs is not None else ()):
         path = out / f"{name}.png"
         fig.savefig(path)
         written.append(path.name)

@@ -81,5 +81,5 @@ def test_immersion_check_refuses_a_shallow_bed_unless_allowed(tmp_path):
 
 
 def test_domain_height_rule_names_the_field():
-    with pytest.raises(SpecError, match=r"field 'silo.height'.*thrown up at 2 x the tube's peak speed"):
-        load_spec(REGISTRY / "deep" / "baseline.json", ["silo.height=0.12"])
+    with pytest.raises(SpecError, match=r"field 'silo.height'.*thrown up from there at 2 x the tube's peak speed"):
+        load_spec(REGISTRY / "deep" / "baseline.json", ["silo.height=0.3"])

@@ -1,0 +1,99 @@
+"""``python -m analysis.tables RUN_DIR [RUN_DIR ...]`` — the tables docs/RESULTS.md quotes,
+as Markdown: the set-up of each run in the dimensionless numbers that matter (tube/d, A/d,
+immersion/A, floor clearance, silo/tube, Γ) with the measured initial bed, and the
+per-period rise with its spread (standard deviation over the period's samples, and the
+range)."""
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .load import load_run
+
+
+def setup(run) -> dict:
+    """Dimensionless set-up of a run from its spec and its measured initial bed."""
+    sp, attrs = run.spec, run.series.attrs
+    d = sp["particles"]["diameter"]
+    vib, tube, silo = sp["vibration"], sp["tube"], sp["silo"]
+    amp = vib["amplitude"]
+    highest = 2 * amp if vib.get("start") == "rest_lowest" else amp
+    bed = float(attrs.get("bed_surface_outside_m", float("nan")))
+    omega = 2 * math.pi * vib["frequency"]
+    return {
+        "d [mm]": d * 1e3, "particles": sp["particles"]["count"],
+        "tube / d": tube["inner_diameter"] / d, "A / d": amp / d,
+        "silo / tube": silo["diameter"] / tube["inner_diameter"],
+        "Gamma = A w^2 / g": amp * omega**2 / sp["gravity"],
+        "bed top at t = 0 [mm]": bed * 1e3,
+        "immersion at rest / A": (bed - tube["bottom"]) / amp,
+        "immersion at the top of the stroke [d]": (bed - tube["bottom"] - highest) / d,
+        "floor clearance at the bottom of the stroke [d]": (tube["bottom"] - amp - silo["bottom"]) / d,
+        "bulk packing fraction at t = 0": float(attrs.get("bed_packing_fraction", float("nan"))),
+        "layering at t = 0": float(attrs.get("bed_layering", float("nan"))),
+        "Q6 at t = 0": float(attrs.get("bed_q6", float("nan"))),
+    }
+
+
+def period_table(run) -> pd.DataFrame:
+    """Per whole period: mean, standard deviation and range of the capillary rise [d], the
+    mean column and bed heights [mm] and the mean number of particles in the tube."""
+    s, T, d = run.series, run.period, run.diameter
+    t = s.time.values
+    rows = []
+    for k in range(int(np.floor(t[-1] / T + 1e-9))):
+        sel = (t >= k * T - 1e-9 * T) & (t < (k + 1) * T - 1e-9 * T)
+        rise = s.capillary_rise.values[sel] / d
+        rows.append({"period": k + 1, "rise mean [d]": rise.mean(), "rise sd [d]": rise.std(ddof=1),
+                     "rise min [d]": rise.min(), "rise max [d]": rise.max(),
+                     "H_c mean [mm]": s.column_height.values[sel].mean() * 1e3,
+                     "bed mean [mm]": s.bed_height.values[sel].mean() * 1e3,
+                     "particles in tube": s.tube_particles.values[sel].mean()})
+    return pd.DataFrame(rows)
+
+
+def block_means(table: pd.DataFrame, size: int) -> pd.DataFrame:
+    """Means and standard deviations of the period means over blocks of ``size`` periods."""
+    g = (table["period"] - 1) // size
+    out = table.groupby(g).agg(first=("period", "min"), last=("period", "max"),
+                               mean=("rise mean [d]", "mean"), sd=("rise mean [d]", "std"),
+                               bed=("bed mean [mm]", "mean"), tube=("particles in tube", "mean"))
+    return out.rename(columns={"mean": "rise, mean of period means [d]", "sd": "sd of period means [d]",
+                               "bed": "bed mean [mm]", "tube": "particles in tube"})
+
+
+def markdown(df: pd.DataFrame, digits: int = 3) -> str:
+    """A DataFrame as a Markdown table (floats to ``digits`` significant figures)."""
+    def cell(v):
+        if isinstance(v, (float, np.floating)):
+            return "nan" if not np.isfinite(v) else f"{v:.{digits}g}" if abs(v) < 100 else f"{v:.0f}"
+        return str(v)
+    head = [str(c) for c in df.columns]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in df.itertuples(index=False)]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m analysis.tables", description=__doc__.split("\n\n")[0])
+    p.add_argument("runs", nargs="+", type=Path)
+    p.add_argument("--block", type=int, default=5, help="periods per block of the block means")
+    args = p.parse_args(argv)
+    runs = [load_run(r) for r in args.runs]
+    rows = pd.DataFrame({r.name: setup(r) for r in runs})
+    print(markdown(rows.rename_axis("quantity").reset_index()))
+    for r in runs:
+        table = period_table(r)
+        print(f"\n### {r.name}: per period ({r.status.get('state')}, {len(table)} whole periods)\n")
+        print(markdown(table))
+        print(f"\n{r.name}: blocks of {args.block} periods\n")
+        print(markdown(block_means(table, args.block)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
