@@ -180,6 +180,8 @@ def choose_tracers(x: np.ndarray, geo, count: int, z_lo: float, column_top: floa
     cand = cand[~np.isin(cand, np.asarray(exclude, dtype=np.int64))]
     if cand.size < count:
         raise ValueError("too few particles inside the tube to choose tracers")
+    if not np.isfinite(column_top):  # not known (a checkpoint of an older version): the highest candidate
+        column_top = float(x[cand, 2].max()) + diameter
     top = max(column_top - diameter, z_lo + 2 * diameter)
     targets = np.linspace(z_lo + diameter, top, count)
     chosen = []

@@ -140,6 +140,7 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
             observer.restore_profile(ckpt)
             tracers.restore(ckpt)
             k0 = int(ckpt["sample"])
+            obs = {"column_height": float(ckpt.get("column_height", np.nan))}  # the sample before the next
         observer.set_tracers(tracers.gather_ids)
         attrs = {"title": f"taichi_dem run {spec.name}", "Conventions": "CF-1.8",
                  "observables": observables_doc, "period_s": 1.0 / vib.frequency, "dt_s": consts.dt,
@@ -196,6 +197,7 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
             if k % sched.checkpoint_every == 0 and k < sched.total:
                 save_checkpoint(run_dir, {**engine.get_state(), **observer.profile_state(),
                                           **tracers.state(), "sample": np.int64(k),
+                                          "column_height": np.float64(obs["column_height"]),
                                           "snapshots": np.int64(len(files["snapshots"]))})
             if k % sched.samples_per_period == 0:
                 write_status(run_dir, "running", device=device, phase="vibrating", progress=k / sched.total)

@@ -16,7 +16,7 @@ W = 2 * math.pi * F
 def drive(start, ramp=2.0):
     return Drive.of(spec_with(f"vibration.amplitude={A}", f"vibration.frequency={F}",
                               f"vibration.start={start}", f"vibration.ramp_periods={ramp}",
-                              "silo.height=0.25").vibration)
+                              "silo.height=0.4").vibration)
 
 
 @pytest.mark.parametrize("start, z0, v0, zmin, zmax", [

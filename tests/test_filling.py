@@ -12,7 +12,7 @@ from conftest import REGISTRY, load_spec
 QUICK = REGISTRY / "quick" / "quick_baseline.json"
 # 5,000 spheres of 1.2 mm, 20 mm silo; floor at -20 mm so that the bulk (4 d above the floor
 # to 2 d below the tube's end, 2 d from the side wall) holds about 1,500 particles
-DEEP_BELOW = ["silo.bottom=-0.02", "silo.height=0.17"]
+DEEP_BELOW = ["silo.bottom=-0.02", "silo.height=0.26"]
 
 # Poured frictional spheres: between random loose (about 0.55) and random close packing
 # (0.64); the lattice fill gave 0.67 with layers 0.6 d apart (layering 0.57 - 0.84).

@@ -90,7 +90,7 @@ def test_run_writes_documented_outputs(tiny_run):
         json.loads((tiny_run / "versions.json").read_text()))
     assert json.loads((tiny_run / "status.json").read_text())["state"] == "complete"
     sizes = {"timeseries": {"time": 21}, "tracers": {"time": 21, "tracer": 3},
-             "profiles": {"period": 0, "r2": 5}, "snapshots": {"snapshot": 5, "particle": 1000}}  # t/T = 0, .1, .2, .3, .4
+             "profiles": {"period": 0, "r2": 2}, "snapshots": {"snapshot": 5, "particle": 1000}}  # t/T = 0, .1, .2, .3, .4
     for name in FILES:
         ds = xr.open_dataset(tiny_run / f"{name}.nc")
         for dim, size in sizes[name].items():
@@ -107,6 +107,10 @@ def test_run_writes_documented_outputs(tiny_run):
     tr = xr.open_dataset(tiny_run / "tracers.nc")
     assert np.all(np.diff(tr.tracer_z0.values) > 0)  # bottom to top
     np.testing.assert_array_equal(tr.z.isel(time=0), tr.tracer_z0)
+    assert (tr.tracer_set == 0).all() and (tr.tracer_period == 0.0).all()  # one set, chosen at t = 0
+    pr = xr.open_dataset(tiny_run / "profiles.nc")  # bins of equal width in r, area-weighted centres
+    edges = np.linspace(0.0, 1.0, 3) * (1.0 - 0.5 * load_spec(TINY).particles.diameter / 0.003)
+    np.testing.assert_allclose(pr.r2, 0.5 * (edges[:-1] ** 2 + edges[1:] ** 2))
 
 
 def test_profiles_are_written_once_per_period(analysis_run):

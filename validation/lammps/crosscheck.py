@@ -519,8 +519,10 @@ def read_dump(path: Path):
             n = int(fh.readline())
             for _ in range(5):
                 fh.readline()  # box bounds (4 lines) + ATOMS header
-            block = "".join(fh.readline() for _ in range(n))
-            arr = np.array(block.split(), dtype=float).reshape(n, -1)
+            lines = [fh.readline() for _ in range(n)]
+            if not lines[-1].endswith("\n"):
+                return  # a frame still being written
+            arr = np.array("".join(lines).split(), dtype=float).reshape(n, -1)
             yield step, arr
 
 
