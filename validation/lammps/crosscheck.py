@@ -669,6 +669,16 @@ def cmd_plot(args) -> None:
         axes[0].plot(tt, 1e3 * tai["column_height"], "C3--", label=labels[1])
         axes[1].plot(tt, 1e3 * tai["bed_height"], "C3--", label=labels[1])
         axes[2].plot(tt, 1e3 * tai["tube_mean_vz"], "C3--", label=labels[1])
+    styles = iter([("C2", "-."), ("C1", ":"), ("C4", "-"), ("C5", "--")])
+    extras = {}
+    for item in args.extra or []:
+        label, path = item.split("=", 1)
+        path = Path(path)
+        extras[label] = read_lammps_series(path) if path.is_dir() else read_taichi_series(path)
+        col, ls = next(styles)
+        ex = extras[label]
+        for ax, key in zip(axes, ("column_height", "bed_height", "tube_mean_vz")):
+            ax.plot(ex["time"] / T, 1e3 * ex[key], color=col, ls=ls, lw=1.2, label=label)
     tfine = np.linspace(0, tl.max() * T, 400)
     axes[0].plot(tfine / T, 1e3 * drive.z(tfine), color="0.6", lw=0.8, label="tube's lower end")
     axes[2].plot(tfine / T, 1e3 * drive.v(tfine), color="0.6", lw=0.8, label="tube velocity")
@@ -680,7 +690,7 @@ def cmd_plot(args) -> None:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="best")
     n = meta["n_particles"]
-    fig.suptitle(f"Cross-check, deep bed ({n} spheres, rolling friction off): LAMMPS vs taichi_dem",
+    fig.suptitle(args.title or f"Cross-check, deep bed ({n} spheres, rolling friction off): LAMMPS vs taichi_dem",
                  fontsize=10)
     fig.tight_layout()
     fig.savefig(args.fig, dpi=130)
@@ -688,10 +698,13 @@ def cmd_plot(args) -> None:
     numbers = {"lammps": {p: period_numbers(lam, T, p) for p in range(int(math.ceil(tl.max() - 1e-9)))}}
     if tai is not None:
         numbers["taichi"] = {p: period_numbers(tai, T, p) for p in range(int(math.ceil(tai["time"].max() / T - 1e-9)))}
+    for label, ex in extras.items():
+        numbers[label] = {p: period_numbers(ex, T, p) for p in range(int(math.ceil(ex["time"].max() / T - 1e-9)))}
     numbers["lammps_t0"] = {k: float(lam[k][0]) for k in ("column_height", "bed_height")}
     if tai is not None:
         numbers["taichi_t0"] = {k: float(tai[k][0]) for k in ("column_height", "bed_height")}
-    (out / "numbers.json").write_text(json.dumps(numbers, indent=1))
+    (Path(args.fig).with_suffix(".json") if args.extra else out / "numbers.json").write_text(
+        json.dumps(numbers, indent=1))
     print(json.dumps(numbers, indent=1))
 
 
@@ -854,6 +867,104 @@ def cmd_frametest(args) -> None:
     (base / "frametest.json").write_text(json.dumps(rows, indent=1))
 
 
+COLLISION_CASES = [  # (partner, vn, vt, omega): oblique impacts from sticking to sliding
+    ("particle", 1.0, 0.0, 0.0), ("particle", 0.1, 0.0, 0.0),
+    ("particle", 1.0, 0.2, 0.0), ("particle", 1.0, 1.0, 0.0), ("particle", 1.0, 3.0, 0.0),
+    ("particle", 0.1, 0.02, 0.0), ("particle", 0.1, 0.1, 0.0), ("particle", 0.1, 0.3, 0.0),
+    ("wall", 1.0, 0.0, 0.0), ("wall", 1.0, 0.2, 0.0), ("wall", 1.0, 1.0, 0.0), ("wall", 1.0, 3.0, 0.0),
+    ("wall", 0.1, 0.02, 0.0), ("wall", 0.1, 0.1, 0.0), ("wall", 0.1, 0.3, 0.0),
+]
+
+_TAICHI_COLLIDE = r"""
+import json, sys
+sys.path.insert(0, {repo!r})
+from taichi_dem import backend
+from taichi_dem.spec import load_spec
+from taichi_dem.collision import collide
+spec = load_spec({spec!r}, {overrides!r})
+backend.init(spec.numerics.arch, 1)
+out = [collide(spec, p, vn, vt, w) for p, vn, vt, w in {cases!r}]
+print("JSON" + json.dumps(out))
+"""
+
+
+def cmd_collisions(args) -> None:
+    """Single oblique impacts (pair and flat wall) in LAMMPS and in our engine's own kernels
+    (taichi_dem.collision.collide, the calibration behind python -m taichi_dem.collide):
+    normal restitution, tangential velocity and spin after the impact."""
+    spec_path = args.collision_spec
+    spec = json.loads(Path(spec_path).read_text())
+    for k in ("particle_particle", "particle_wall"):
+        spec["friction"][k]["rolling"] = 0.0
+    c = constants(spec)
+    R, dt = c["R"], c["dt"]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    xs, vs, ws = [], [], []
+    for k, (partner, vn, vt, w) in enumerate(COLLISION_CASES):
+        y0 = 5e-3 * k  # cases side by side across the tangential motion (along x): no cross-talk
+        if partner == "wall":
+            xs.append((0.0, y0, R)); vs.append((vt, 0.0, -vn)); ws.append((0.0, w, 0.0))
+        else:  # as taichi_dem/collision.py: touching at the contact point, upper one first
+            z0 = 0.05
+            xs += [(0.0, y0, z0 + R), (0.0, y0, z0 - R)]
+            vs += [(0.5 * vt, 0.0, -0.5 * vn), (-0.5 * vt, 0.0, 0.5 * vn)]
+            ws += [(0.0, w, 0.0), (0.0, w, 0.0)]
+    xs, vs, ws = map(np.array, (xs, vs, ws))
+    box = [-0.2, 0.2, -0.01, 5e-3 * len(COLLISION_CASES) + 0.01, -0.01, 0.2]
+    write_data(out / "packing.data", xs, np.full(len(xs), R), spec["particles"]["density"], box, vs, ws)
+    n_steps = int(round(50 * c["t_col"] * 0.1 ** -0.2 / dt))
+    lines = [
+        "units si", "atom_style sphere", "boundary f f f", "newton on", "comm_modify vel yes",
+        "read_data packing.data", f"neighbor {0.4 * R:.6g} bin", "neigh_modify delay 0 every 1 check yes",
+        f"timestep {dt:.17g}", "pair_style granular",
+        (f"pair_coeff * * hertz/material {c['E_pair']:.10g} {c['eta_pp']:.10g} {c['nu']:.10g} "
+         f"tangential mindlin {c['kt_lammps']:.10g} 1.0 {c['mu_s_pp']:.10g} damping viscoelastic limit_damping"),
+        "region floor plane 0 0 0 0 0 1 side in units box",
+        wall_fix("wfloor", "floor", c, c["mu_s_pw"]),
+        "fix nve all nve/sphere",
+        f"run {n_steps}",
+        "write_dump all custom collisions.dump id vx vy vz omegax omegay omegaz modify sort id format float %.12g",
+    ]
+    (out / "in.collisions").write_text("\n".join(lines) + "\n")
+    run_lammps(out, "in.collisions", "log.collisions", "screen.collisions")
+    _, arr = next(read_dump(out / "collisions.dump"))
+    lam, i = [], 0
+    for partner, vn, vt, w in COLLISION_CASES:
+        if partner == "wall":
+            v, om = arr[i, 1:4], arr[i, 4:7]
+            lam.append({"restitution": v[2] / vn, "vt_out": v[0], "omega_out": om[1]})
+            i += 1
+        else:
+            v0, v1, om = arr[i, 1:4], arr[i + 1, 1:4], arr[i, 4:7]
+            lam.append({"restitution": (v0[2] - v1[2]) / vn, "vt_out": v0[0] - v1[0], "omega_out": om[1]})
+            i += 2
+    ours = None
+    if not args.no_taichi:
+        code = _TAICHI_COLLIDE.format(repo=str(REPO), spec=str(spec_path),
+                                      overrides=["friction.particle_particle.rolling=0",
+                                                 "friction.particle_wall.rolling=0"],
+                                      cases=COLLISION_CASES)
+        res = subprocess.run(["nice", "-n", "19", sys.executable, "-c", code], capture_output=True, text=True,
+                             env={**os.environ, "TI_SKIP_VERSION_CHECK": "1"})
+        line = [ln for ln in res.stdout.splitlines() if ln.startswith("JSON")]
+        if line:
+            ours = json.loads(line[-1][4:])
+        else:
+            print("taichi_dem collide failed:", res.stderr[-2000:])
+    print(f"{'partner':8s} {'vn':>5s} {'vt':>5s} | {'e_n LMP':>8s} {'e_n ours':>8s} | {'vt_out LMP':>10s} "
+          f"{'vt_out ours':>11s} | {'w_out LMP':>10s} {'w_out ours':>10s}")
+    rows = []
+    for k, (partner, vn, vt, w) in enumerate(COLLISION_CASES):
+        a = lam[k]
+        b = ours[k] if ours else {"restitution": float("nan"), "vt_out": float("nan"), "omega_out": float("nan")}
+        rows.append({"partner": partner, "vn": vn, "vt": vt, "omega": w, "lammps": a,
+                     "ours": {k2: b[k2] for k2 in ("restitution", "vt_out", "omega_out")}})
+        print(f"{partner:8s} {vn:5.2f} {vt:5.2f} | {a['restitution']:8.4f} {b['restitution']:8.4f} | "
+              f"{a['vt_out']:10.4f} {b['vt_out']:11.4f} | {a['omega_out']:10.2f} {b['omega_out']:10.2f}")
+    (out / "collisions.json").write_text(json.dumps(rows, indent=1))
+
+
 def cmd_devpack(args) -> None:
     """A small packing for development: jittered lattice in the silo (tube at rest), settled
     in LAMMPS with the same contact law (plus fix viscous to settle faster)."""
@@ -929,6 +1040,9 @@ def main(argv=None) -> None:
         p.add_argument("--dt", type=float, default=None,
                        help="time step of the vibration (default: as taichi_dem/run.py, T / whole steps)")
         p.add_argument("--fig", default=str(REPO / "docs" / "figures" / "crosscheck_deep.png"))
+        p.add_argument("--extra", action="append", metavar="LABEL=PATH",
+                       help="plot: more runs (a LAMMPS work folder or a taichi_dem timeseries.nc)")
+        p.add_argument("--title", default=None, help="plot: figure title")
 
     p = sub.add_parser("params")
     p.add_argument("--spec", default=None)
@@ -939,6 +1053,11 @@ def main(argv=None) -> None:
     p = sub.add_parser("walltest")
     common(p)
     p.set_defaults(out="/tmp/crosscheck_walltest")
+    p = sub.add_parser("collisions")
+    p.add_argument("--collision-spec", default=str(REPO / "registry" / "reduced" / "baseline.json"),
+                   help="a spec with the deep bed's material (d = 1.2 mm); rolling friction is set to 0")
+    p.add_argument("--out", default="/tmp/crosscheck_collisions")
+    p.add_argument("--no-taichi", action="store_true")
     p = sub.add_parser("frametest")
     common(p, packing=True)
     p.set_defaults(out="/tmp/crosscheck_frametest", periods=0.25)
@@ -960,7 +1079,8 @@ def main(argv=None) -> None:
         print(check_against_engine(args.spec, c))
         return
     {"write": cmd_write, "run": cmd_run, "analyse": cmd_analyse, "plot": cmd_plot, "all": cmd_all,
-     "walltest": cmd_walltest, "devpack": cmd_devpack, "frametest": cmd_frametest}[args.cmd](args)
+     "walltest": cmd_walltest, "devpack": cmd_devpack, "frametest": cmd_frametest,
+     "collisions": cmd_collisions}[args.cmd](args)
 
 
 if __name__ == "__main__":

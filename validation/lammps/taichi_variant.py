@@ -1,0 +1,115 @@
+#!/usr/bin/env python3
+"""Our engine with one LAMMPS convention swapped in, to test whether it explains a
+difference found by crosscheck.py (docs/CROSSCHECK.md).
+
+The run uses a copy of taichi_dem at the commit that produced the reference run (read from
+the run's versions.json and extracted with ``git archive`` into a scratch folder), so the
+working tree, which others are editing, is neither used nor touched. The variant is applied
+by replacing ``contact_force`` in the copy's ``forces`` module before any kernel compiles:
+
+    --slip lammps   Coulomb slip as LAMMPS's tangential mindlin / Luding's rule: after the
+                    cap the spring holds the capped force MINUS the damping term,
+                    k_t xi = F_cap - gamma_t v_t, instead of ours, k_t xi = F_cap
+                    (pair_granular.cpp:518, fix_wall_gran.cpp "history = -1/k (Fscrit fs/|fs|
+                    + damp vtr)").
+    --slip ours     the unchanged law (a control: it must reproduce the reference run).
+
+The settled packing is taken from a private copy of the filling cache, so both variants
+start from the reference run's state, bit for bit. The run goes through the copy's own
+``taichi_dem.run``, so its output files have the reference run's layout.
+
+Example::
+
+    nice -n 19 python3 validation/lammps/taichi_variant.py --slip lammps \\
+        --ref /work/runs/deep_crosscheck_taichi --out /work/runs/deep_crosscheck_taichi_lmpslip
+"""
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def prepare_code(commit: str, where: Path) -> Path:
+    where.mkdir(parents=True, exist_ok=True)
+    if not (where / "taichi_dem" / "run.py").is_file():
+        arch = subprocess.run(["git", "-C", str(REPO), "archive", commit, "taichi_dem"],
+                              check=True, capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(where)], input=arch, check=True)
+    return where
+
+
+def patch_slip_lammps() -> None:
+    import taichi as ti
+    import taichi_dem.contact_law as cl
+    import taichi_dem.forces as forces
+
+    vec3, tangent_history = cl.vec3, cl.tangent_history
+
+    @ti.func
+    def contact_force(en: vec3, delta: ti.f64, vc: vec3, w_rel: vec3, r_eff: ti.f64, i_eff: ti.f64,
+                      xi: vec3, mu_s: ti.f64, mu_r: ti.f64, law: ti.template(), dt: ti.f64, inv_dt: ti.f64):
+        root = ti.sqrt(r_eff * delta)
+        stiff = law.hertz * root
+        delta_dot = -vc.dot(en)
+        fn_elastic = stiff * delta
+        fn = ti.max(0.0, fn_elastic + 1.5 * law.a_n * stiff * delta_dot)
+        vt = vc - vc.dot(en) * en
+        xi_new = tangent_history(xi, en) + vt * dt
+        kt = law.kt * root
+        damp = (law.a_t * root) * vt
+        ft = kt * xi_new + damp
+        ft2 = ft.norm_sqr()
+        cap = mu_s * fn
+        if ft2 > cap * cap:
+            ft = ft * (cap / ti.sqrt(ft2))
+            xi_new = (ft - damp) / kt  # LAMMPS mindlin: the spring holds the capped force minus damping
+        mr = vec3(0.0)
+        w2 = w_rel.norm_sqr()
+        if w2 > 0.0:
+            m_roll = mu_r * fn_elastic * r_eff
+            lim = i_eff * inv_dt
+            if inv_dt > 0.0 and m_roll * m_roll >= lim * lim * w2:
+                mr = -lim * w_rel
+            else:
+                mr = -(m_roll / ti.sqrt(w2)) * w_rel
+        return -fn * en, ft, mr, xi_new
+
+    forces.contact_force = contact_force
+    cl.contact_force = contact_force
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--slip", choices=("ours", "lammps"), required=True)
+    ap.add_argument("--ref", default="/work/runs/deep_crosscheck_taichi", help="the reference run folder")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--scratch", default="/tmp/crosscheck_taichi_code")
+    ap.add_argument("--threads", type=int, default=1)
+    args = ap.parse_args()
+    ref = Path(args.ref)
+    commit = json.loads((ref / "versions.json").read_text())["git_commit"]
+    code = prepare_code(commit, Path(args.scratch) / commit[:12])
+    cache = Path(args.scratch) / "cache"
+    cache.mkdir(parents=True, exist_ok=True)
+    for f in Path(os.environ.get("TAICHI_DEM_CACHE", "/work/runs/cache")).glob("fill-*.npz"):
+        if not (cache / f.name).exists():
+            shutil.copy2(f, cache / f.name)
+    sys.path.insert(0, str(code))
+    os.environ.setdefault("TI_SKIP_VERSION_CHECK", "1")
+    import taichi_dem  # noqa: F401  (the copy)
+    assert Path(taichi_dem.__file__).resolve().is_relative_to(code.resolve()), taichi_dem.__file__
+    if args.slip == "lammps":
+        patch_slip_lammps()
+    from taichi_dem.run import main as run_main
+    sys.exit(run_main([str(ref / "spec.json"), "--out", args.out, "--threads", str(args.threads),
+                       "--cache", str(cache)]))
+
+
+if __name__ == "__main__":
+    main()
