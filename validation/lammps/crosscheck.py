@@ -703,8 +703,7 @@ def cmd_plot(args) -> None:
     numbers["lammps_t0"] = {k: float(lam[k][0]) for k in ("column_height", "bed_height")}
     if tai is not None:
         numbers["taichi_t0"] = {k: float(tai[k][0]) for k in ("column_height", "bed_height")}
-    (Path(args.fig).with_suffix(".json") if args.extra else out / "numbers.json").write_text(
-        json.dumps(numbers, indent=1))
+    (out / f"numbers_{Path(args.fig).stem}.json").write_text(json.dumps(numbers, indent=1))
     print(json.dumps(numbers, indent=1))
 
 

@@ -13,6 +13,8 @@ by replacing ``contact_force`` in the copy's ``forces`` module before any kernel
                     (pair_granular.cpp:518, fix_wall_gran.cpp "history = -1/k (Fscrit fs/|fs|
                     + damp vtr)").
     --slip ours     the unchanged law (a control: it must reproduce the reference run).
+    --state NPZ     start the vibration from another settled state (x, v, w, e.g. the one
+                    LAMMPS settled the same packing file into) with empty contact history.
 
 The settled packing is taken from a private copy of the filling cache, so both variants
 start from the reference run's state, bit for bit. The run goes through the copy's own
@@ -84,6 +86,31 @@ def patch_slip_lammps() -> None:
     cl.contact_force = contact_force
 
 
+def patch_start_state(npz: str) -> None:
+    """Start the vibration from the positions and velocities in ``npz`` (x, v, w; e.g. the
+    state LAMMPS settled into) with all contact history empty, instead of the filling
+    cache: what taichi_dem/filling.py's fill() does after its settling, without settling."""
+    import numpy as np
+    import taichi_dem.filling as filling
+
+    def fill(spec, cache_dir=None, progress=None):
+        from taichi_dem.constants import derive
+        from taichi_dem.system import Geometry, build_engine
+        with np.load(npz) as d:
+            x, v, w = d["x"], d["v"], d["w"]
+        consts = derive(spec)
+        geo = Geometry.of(spec)
+        eng = build_engine(spec, len(x), vibrating=False, consts=consts)
+        eng.set_state(x, v, w, consts=consts)  # clears all contact history
+        state = {**eng.get_state(), **filling.measure_bed(eng, spec, geo, consts)}
+        if progress:
+            progress("bed (from " + npz + "): " + ", ".join(
+                f"{k[4:]} {float(val):.4g}" for k, val in state.items() if k.startswith("bed_")))
+        return state
+
+    filling.fill = fill
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--slip", choices=("ours", "lammps"), required=True)
@@ -91,6 +118,8 @@ def main() -> None:
     ap.add_argument("--out", required=True)
     ap.add_argument("--scratch", default="/tmp/crosscheck_taichi_code")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--state", default=None,
+                    help="start from this npz (x, v, w) with empty contact history instead of the fill cache")
     args = ap.parse_args()
     ref = Path(args.ref)
     commit = json.loads((ref / "versions.json").read_text())["git_commit"]
@@ -106,6 +135,8 @@ def main() -> None:
     assert Path(taichi_dem.__file__).resolve().is_relative_to(code.resolve()), taichi_dem.__file__
     if args.slip == "lammps":
         patch_slip_lammps()
+    if args.state:
+        patch_start_state(args.state)
     from taichi_dem.run import main as run_main
     sys.exit(run_main([str(ref / "spec.json"), "--out", args.out, "--threads", str(args.threads),
                        "--cache", str(cache)]))
