@@ -13,7 +13,10 @@ Subcommands (each prints what it wrote)::
     analyse  --out DIR                        dump -> DIR/lammps_timeseries.csv (our definitions)
     plot     --out DIR --taichi NC --fig PNG  both codes against t/T
     all      --packing CSV --out DIR ...      write + run + analyse (+ plot if --taichi exists)
+    grid     --col 'TITLE;LABEL=PATH;...' ... --fig PNG   runs side by side (docs/figures/crosscheck_deep.png)
     walltest [--out DIR]                      single-particle checks of every wall (run 0)
+    frametest --packing CSV                   tube frame vs lab frame with a simplified tube
+    collisions                                oblique single impacts, LAMMPS vs our engine's kernels
     devpack  --out CSV [...]                  a small settled packing for development (LAMMPS)
 
 How LAMMPS is driven (README.md explains why): the simulation runs in the TUBE's frame.
@@ -87,24 +90,8 @@ def load_spec(path: str | None) -> dict:
     return spec
 
 
-_PADE_NUM = (1.0, 0.501086)
-_PADE_DEN = (1.0, 0.501086, 1.15345, 0.577977, 0.532178)
-
-
-def _pade(x: float) -> float:
-    return (_PADE_NUM[0] + _PADE_NUM[1] * x) / sum(c * x**k for k, c in enumerate(_PADE_DEN))
-
-
-def _invert_pade(eps: float) -> float:
-    if eps >= 1.0:
-        return 0.0
-    lo, hi = 0.0, 1.0
-    while _pade(hi) > eps:
-        hi *= 2.0
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if _pade(mid) > eps else (lo, mid)
-    return 0.5 * (lo + hi)
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+from taichi_dem.constants import invert_pade as _invert_pade  # noqa: E402  (the Padé form in one place)
 
 
 def constants(spec: dict) -> dict:
@@ -487,18 +474,25 @@ def cmd_run(args) -> None:
     out = Path(args.out)
     wall = run_lammps(out)
     meta = json.loads((out / "meta.json").read_text())
-    n = meta["n_particles"] * meta["n_steps"]
-    speed = {"wall_s": wall, "particle_steps": n, "us_per_particle_step": 1e6 * wall / n,
-             "loop_time_s": loop_time(out / "log.lammps")}
+    loops = loop_times(out / "log.lammps")  # (seconds, steps, CPU use %) of every run
+    steps = sum(s for _, s, _ in loops)
+    secs = sum(t for t, _, _ in loops)
+    speed = {"wall_s": wall, "loops": loops, "steps": steps,
+             "us_per_particle_step": 1e6 * secs / max(1, steps * meta["n_particles"])}
     (out / "speed.json").write_text(json.dumps(speed, indent=1))
-    print(f"lmp done in {wall:.1f} s wall ({speed['us_per_particle_step']:.3f} us per particle-step)")
+    print(f"lmp done in {wall:.1f} s wall; {steps} steps in {secs:.1f} s of loops "
+          f"({speed['us_per_particle_step']:.3f} us per particle-step; CPU use "
+          + ", ".join(f"{c:.0f}%" for _, s, c in loops if s) + ")")
 
 
-def loop_time(log: Path) -> float | None:
-    for line in log.read_text().splitlines():
+def loop_times(log: Path) -> list:
+    out, lines = [], log.read_text().splitlines()
+    for k, line in enumerate(lines):
         if line.startswith("Loop time of"):
-            return float(line.split()[3])
-    return None
+            w = line.split()
+            cpu = next((float(x.split("%")[0]) for x in lines[k + 1:k + 4] if "% CPU use" in x), float("nan"))
+            out.append((float(w[3]), int(w[8]), cpu))
+    return out
 
 
 # ----------------------------------------------------------------------------------------
@@ -589,8 +583,25 @@ def observables(arr: np.ndarray, t: float, spec: dict, drive: Drive, frame: str 
     }
 
 
+def settled_state(data: Path, npz: Path) -> None:
+    """The state LAMMPS settled into (its write_data file) as an npz of x, v, w, radius
+    (sorted by atom id), for --start state or validation/lammps/taichi_variant.py --state."""
+    lines = data.read_text().splitlines()
+    n = int(next(ln.split()[0] for ln in lines if ln.strip().endswith("atoms")))
+
+    def section(name):
+        k = next(i for i, ln in enumerate(lines) if ln.startswith(name))
+        a = np.array([[float(v) for v in ln.split()[:7]] for ln in lines[k + 2:k + 2 + n]])
+        return a[np.argsort(a[:, 0])]
+    atoms, vel = section("Atoms"), section("Velocities")
+    np.savez(npz, x=atoms[:, 4:7], v=vel[:, 1:4], w=vel[:, 4:7], radius=0.5 * atoms[:, 2])
+
+
 def cmd_analyse(args) -> Path:
     out = Path(args.out)
+    if (out / "settled.data").is_file() and not (out / "settled_state.npz").is_file():
+        settled_state(out / "settled.data", out / "settled_state.npz")
+        print(f"wrote {out / 'settled_state.npz'} (the state LAMMPS settled into)")
     meta = json.loads((out / "meta.json").read_text())
     spec = meta["spec"]
     drive = Drive(spec["vibration"])
@@ -705,6 +716,60 @@ def cmd_plot(args) -> None:
         numbers["taichi_t0"] = {k: float(tai[k][0]) for k in ("column_height", "bed_height")}
     (out / f"numbers_{Path(args.fig).stem}.json").write_text(json.dumps(numbers, indent=1))
     print(json.dumps(numbers, indent=1))
+
+
+def read_series(path: Path) -> dict:
+    path = Path(path)
+    return read_lammps_series(path) if path.is_dir() else read_taichi_series(path)
+
+
+def cmd_grid(args) -> None:
+    """Side-by-side columns of runs (each --col 'TITLE;LABEL=PATH;LABEL=PATH...'; PATH: a
+    LAMMPS work folder or a taichi_dem timeseries.nc); rows H_c, bed, mean v_z."""
+    import matplotlib  # noqa: PLC0415
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    vib = load_spec(args.spec)["vibration"] if args.spec else {"amplitude": 0.01242, "frequency": 10.0}
+    drive = Drive(vib)
+    T = drive.T
+    cols = [c.split(";") for c in args.col]
+    fig, axes = plt.subplots(3, len(cols), figsize=(4.6 * len(cols), 9), sharex=True, sharey="row", squeeze=False)
+    numbers = {}
+    for j, (title, *runs) in enumerate(cols):
+        other = iter(["C2", "C1", "C4"])
+        for item in runs:
+            label, path = item.split("=", 1)
+            ser = read_series(Path(path))
+            if "LAMMPS" in label and "taichi" not in label.split("(")[0]:
+                col, ls = "C0", "-"
+            elif label.startswith("taichi_dem") and "slip" not in label:
+                col, ls = "C3", "--"
+            else:
+                col, ls = next(other), "-."
+            for i, key in enumerate(("column_height", "bed_height", "tube_mean_vz")):
+                axes[i, j].plot(ser["time"] / T, 1e3 * ser[key], color=col, ls=ls, lw=1.3, label=label)
+            numbers[f"{title} | {label}"] = {p: period_numbers(ser, T, p) for p in
+                                              range(int(math.ceil(ser["time"].max() / T - 1e-9)))}
+        tf = np.linspace(0.0, 2.0 * T, 400)
+        axes[0, j].plot(tf / T, 1e3 * drive.z(tf), color="0.6", lw=0.8, label="tube's lower end")
+        axes[2, j].plot(tf / T, 1e3 * drive.v(tf), color="0.6", lw=0.8, label="tube velocity")
+        axes[0, j].set_title(title, fontsize=9)
+        axes[2, j].set_xlabel("$t/T$")
+        for i in range(3):
+            axes[i, j].grid(alpha=0.3)
+        axes[0, j].legend(fontsize=7, loc="lower right")
+    axes[0, 0].set_ylabel("column height $H_c$ [mm]")
+    axes[1, 0].set_ylabel("outside bed height [mm]")
+    axes[2, 0].set_ylabel("tube grains' mean $v_z$ [mm/s]")
+    if args.title:
+        fig.suptitle(args.title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(args.fig, dpi=120)
+    print(f"wrote {args.fig}")
+    if args.numbers:
+        Path(args.numbers).write_text(json.dumps(numbers, indent=1))
+        print(f"wrote {args.numbers}")
 
 
 def cmd_all(args) -> None:
@@ -1052,6 +1117,12 @@ def main(argv=None) -> None:
     p = sub.add_parser("walltest")
     common(p)
     p.set_defaults(out="/tmp/crosscheck_walltest")
+    p = sub.add_parser("grid")
+    p.add_argument("--spec", default=None)
+    p.add_argument("--col", action="append", required=True, metavar="TITLE;LABEL=PATH;...")
+    p.add_argument("--fig", required=True)
+    p.add_argument("--title", default=None)
+    p.add_argument("--numbers", default=None, help="write the per-period numbers (JSON) here")
     p = sub.add_parser("collisions")
     p.add_argument("--collision-spec", default=str(REPO / "registry" / "reduced" / "baseline.json"),
                    help="a spec with the deep bed's material (d = 1.2 mm); rolling friction is set to 0")
@@ -1079,7 +1150,7 @@ def main(argv=None) -> None:
         return
     {"write": cmd_write, "run": cmd_run, "analyse": cmd_analyse, "plot": cmd_plot, "all": cmd_all,
      "walltest": cmd_walltest, "devpack": cmd_devpack, "frametest": cmd_frametest,
-     "collisions": cmd_collisions}[args.cmd](args)
+     "collisions": cmd_collisions, "grid": cmd_grid}[args.cmd](args)
 
 
 if __name__ == "__main__":

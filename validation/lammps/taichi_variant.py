@@ -118,6 +118,8 @@ def main() -> None:
     ap.add_argument("--out", required=True)
     ap.add_argument("--scratch", default="/tmp/crosscheck_taichi_code")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="spec overrides passed on to taichi_dem.run (e.g. output.snapshot_every_periods=0.02)")
     ap.add_argument("--state", default=None,
                     help="start from this npz (x, v, w) with empty contact history instead of the fill cache")
     args = ap.parse_args()
@@ -138,8 +140,9 @@ def main() -> None:
     if args.state:
         patch_start_state(args.state)
     from taichi_dem.run import main as run_main
+    extra = [a for kv in args.overrides for a in ("--set", kv)]
     sys.exit(run_main([str(ref / "spec.json"), "--out", args.out, "--threads", str(args.threads),
-                       "--cache", str(cache)]))
+                       "--cache", str(cache), *extra]))
 
 
 if __name__ == "__main__":
