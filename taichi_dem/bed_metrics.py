@@ -50,8 +50,9 @@ def layering(z: np.ndarray, d: float) -> tuple[float, float]:
     return float(ac[k]), float(lags[k] * dz / d)
 
 
-def q6(x: np.ndarray, bulk: np.ndarray, d: float, boxsize=None) -> float:
-    """Global Q6 of the bonds (< BOND_LENGTH d) from bulk particles."""
+def q6(x: np.ndarray, bulk: np.ndarray, d: float, boxsize=None, tree=None) -> float:
+    """Global Q6 of the bonds (< BOND_LENGTH d) from bulk particles (``tree``: a k-d tree
+    of ``x`` already built)."""
     try:
         from scipy.special import sph_harm_y  # scipy >= 1.15
 
@@ -63,7 +64,7 @@ def q6(x: np.ndarray, bulk: np.ndarray, d: float, boxsize=None) -> float:
         def y6(m, theta, phi):
             return sph_harm(m, 6, phi, theta)
 
-    tree = cKDTree(x, boxsize=boxsize)
+    tree = tree if tree is not None else cKDTree(x, boxsize=boxsize)
     pairs = tree.query_pairs(BOND_LENGTH * d, output_type="ndarray")
     pairs = pairs[bulk[pairs[:, 0]] | bulk[pairs[:, 1]]]
     if len(pairs) == 0:
@@ -93,5 +94,5 @@ def measure(x: np.ndarray, geo, d: float, bed_top: float) -> dict:
     tree = cKDTree(xs, boxsize=boxsize)
     neighbours = tree.query_ball_point(xs[mask], TOUCH_LENGTH * d, return_length=True) - 1
     return {"packing_fraction": float(mask.sum() * math.pi * d**3 / 6.0 / volume),
-            "layering": ac, "layering_lag_d": lag, "q6": q6(xs, mask, d, boxsize),
+            "layering": ac, "layering_lag_d": lag, "q6": q6(xs, mask, d, boxsize, tree),
             "coordination": float(neighbours.mean()), "bulk_particles": int(mask.sum())}

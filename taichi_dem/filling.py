@@ -93,26 +93,13 @@ def lattice(spec, geo: Geometry, n: int) -> np.ndarray:
     return x + rng.uniform(-1.0, 1.0, x.shape) * (0.5 * (s - d) * 0.95)
 
 
-def insertion_height(geo: Geometry, volume: float, r: float) -> float:
-    """z up to which ``volume`` fills the cross-section open to sphere centres (radius ``r``
-    clear of the side wall and of the tube wall) from the floor [m]."""
-    side = (2 * geo.half_width) ** 2 if geo.periodic else math.pi * (geo.silo_radius - r) ** 2
-    wall = math.pi * ((geo.tube_r_out + r) ** 2 - max(geo.tube_r_in - r, 0.0) ** 2)
-    below = (geo.tube_z_lo - r - geo.bottom) * side
-    if volume <= below:
-        return geo.bottom + volume / side
-    return geo.tube_z_lo - r + (volume - below) / (side - wall)
-
-
 def clear_of_walls(p: np.ndarray, geo: Geometry, r: float) -> np.ndarray:
     """Mask of centres ``p`` (k, 3) whose sphere touches neither the silo nor the tube."""
     rr = np.hypot(p[:, 0], p[:, 1])
     ok = p[:, 2] >= geo.bottom + r
     if not geo.periodic:
         ok &= rr <= geo.silo_radius - r
-    gap_r = np.clip(rr, geo.tube_r_in, geo.tube_r_out) - rr
-    gap_z = np.clip(p[:, 2], geo.tube_z_lo, geo.tube_z_hi) - p[:, 2]
-    return ok & (np.hypot(gap_r, gap_z) >= r)
+    return ok & (geo.tube_wall_distance(p) >= r)
 
 
 def insertion(spec, geo: Geometry, n: int) -> np.ndarray:
@@ -127,7 +114,7 @@ def insertion(spec, geo: Geometry, n: int) -> np.ndarray:
     d = spec.particles.diameter
     r = 0.5 * d
     volume = n * math.pi * d**3 / 6.0 / spec.filling.insertion_fraction
-    z_top = insertion_height(geo, volume, r) + r
+    z_top = geo.fill_height(volume, clearance=r) + r
     if z_top > geo.top - d:
         raise FillError(f"silo.height: inserting {n} particles at solid fraction "
                         f"{spec.filling.insertion_fraction} needs z up to {z_top:.4g} m, above the domain "

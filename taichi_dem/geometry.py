@@ -47,6 +47,30 @@ class Geometry:
     def tube_wall_area(self) -> float:
         return math.pi * (self.tube_r_out**2 - self.tube_r_in**2)
 
+    def tube_wall_distance(self, p):
+        """Signed distance [m] from centres ``p`` (k, 3; NumPy) to the tube's wall at rest: to
+        the rectangle [r_in, r_out] x [z_lo, z_hi] in each centre's (r, z) half-plane, < 0
+        inside the wall."""
+        import numpy as np
+
+        rho = np.hypot(p[:, 0], p[:, 1])
+        dr = np.maximum(self.tube_r_in - rho, rho - self.tube_r_out)
+        dz = np.maximum(self.tube_z_lo - p[:, 2], p[:, 2] - self.tube_z_hi)
+        outside = (dr > 0) | (dz > 0)
+        return np.where(outside, np.hypot(np.maximum(dr, 0), np.maximum(dz, 0)), np.maximum(dr, dz))
+
+    def fill_height(self, volume: float, clearance: float = 0.0) -> float:
+        """z up to which ``volume`` fills the silo from the floor, around the tube's wall above
+        its lower end; with ``clearance`` > 0, the cross-section open to sphere centres that
+        keep that distance from the side wall and the tube's wall [m]."""
+        c = clearance
+        side = (2 * self.half_width) ** 2 if self.periodic else math.pi * (self.silo_radius - c) ** 2
+        wall = math.pi * ((self.tube_r_out + c) ** 2 - max(self.tube_r_in - c, 0.0) ** 2)
+        below = (self.tube_z_lo - c - self.bottom) * side
+        if volume <= below:
+            return self.bottom + volume / side
+        return self.tube_z_lo - c + (volume - below) / (side - wall)
+
     def domain(self, diameter: float):
         """The engine's box: the silo (or periodic cell) with a margin of one diameter."""
         from .domain import Domain  # Taichi only when an engine is built

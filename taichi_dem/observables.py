@@ -92,12 +92,12 @@ class Observer:
                 kz = ti.min(ti.max(ti.cast(ti.floor((p[2] - self.z0) / self.dz), ti.i32), 0), self.nz - 1)
                 if r < r_in:
                     ti.atomic_add(self.hist_in[kz], 1)
-                if r < r_in and p[2] >= tube_lo:
-                    ti.atomic_add(self.tube_count[None], 1)
-                    vz += vi[2]
-                    m = ti.min(ti.cast(ti.floor(r / self.r_max * nbins), ti.i32), nbins - 1)
-                    self.block_profile[b, m] += vi[2]
-                    ti.atomic_add(self.prof_count[m], 1)
+                    if p[2] >= tube_lo:
+                        ti.atomic_add(self.tube_count[None], 1)
+                        vz += vi[2]
+                        m = ti.min(ti.cast(ti.floor(r / self.r_max * nbins), ti.i32), nbins - 1)
+                        self.block_profile[b, m] += vi[2]
+                        ti.atomic_add(self.prof_count[m], 1)
                 elif r > r_out:
                     ti.atomic_add(self.hist_out[kz], 1)
             self.block_sums[b] = ti.Vector([ke, vz])
@@ -203,10 +203,6 @@ class TracerSets:
         self.size = self.count * len(self.periods)
         self.ids = np.full(self.size, -1, dtype=np.int64)
         self.z0 = np.full(self.size, np.nan)
-
-    @property
-    def gather_ids(self) -> np.ndarray:
-        return self.ids
 
     def choose_due(self, k: int, x, z_lo: float, column_top: float) -> bool:
         """Choose every set due at sample ``k``; ``x`` is the positions by id, or a callable

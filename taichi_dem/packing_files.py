@@ -217,10 +217,7 @@ def validate_packing(x, radius, geo, diameter, count, max_overlap=0.05, source="
     else:
         reach, lim = rho + r, geo.silo_radius + tol
         _check(source, reach - lim, reach, "hypot(x, y) + r", f"reach outside the silo wall (hypot(x, y) + r <= {lim:.6g} m required)")
-    # signed distance from the centre to the wall's rectangle in the (r, z) half-plane, < 0 inside
-    dr = np.maximum(geo.tube_r_in - rho, rho - geo.tube_r_out)
-    dz = np.maximum(geo.tube_z_lo - z, z - geo.tube_z_hi)
-    sd = np.where((dr > 0) | (dz > 0), np.hypot(np.maximum(dr, 0), np.maximum(dz, 0)), np.maximum(dr, dz))
+    sd = geo.tube_wall_distance(x)  # < 0 inside the wall
     _check(source, (r - tol) - sd, sd, "signed distance from the centre to the wall",
            f"lie inside the tube wall (r in [{geo.tube_r_in:.6g}, {geo.tube_r_out:.6g}] m, z in "
            f"[{geo.tube_z_lo:.6g}, {geo.tube_z_hi:.6g}] m; distance >= radius - {max_overlap:g} d required)")

@@ -141,7 +141,7 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
             tracers.restore(ckpt)
             k0 = int(ckpt["sample"])
             obs = {"column_height": float(ckpt.get("column_height", np.nan))}  # the sample before the next
-        observer.set_tracers(tracers.gather_ids)
+        observer.set_tracers(tracers.ids)
         attrs = {"title": f"taichi_dem run {spec.name}", "Conventions": "CF-1.8",
                  "observables": observables_doc, "period_s": 1.0 / vib.frequency, "dt_s": consts.dt,
                  "tube_inner_radius_m": geo.tube_r_in, "tube_outer_radius_m": geo.tube_r_out,
@@ -165,7 +165,7 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
             obs = observer.sample(tube_lo)
             files["timeseries"].append(time=t, tube_z=tube_lo, tube_vz=drive.velocity(t), **obs)
             xv = observer.tracers()
-            xv[tracers.gather_ids < 0] = np.nan  # sets not chosen yet
+            xv[tracers.ids < 0] = np.nan  # sets not chosen yet
             files["tracers"].append(time=t, **{k: xv[:, c] for c, k in enumerate(("x", "y", "z", "vx", "vy", "vz"))})
             return obs
 
@@ -185,7 +185,7 @@ def execute(spec, run_dir: Path, resuming: bool, args) -> int:
             engine.step(sched.per_sample)
             if tracers.choose_due(k, lambda: engine.get_state()["x"], geo.tube_z_lo + drive.offset(engine.time),
                                   obs["column_height"]):
-                observer.set_tracers(tracers.gather_ids)
+                observer.set_tracers(tracers.ids)
                 files["tracers"].write_static(**tracers.static())
             obs = record(k)
             if k % sched.samples_per_period == 0:

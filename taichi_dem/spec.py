@@ -268,12 +268,7 @@ class RunSpec(_Strict):
         """z of the bed top for the particle count at solid fraction 0.6 (PHYSICS.md §5)."""
         geo = Geometry.from_sections(self.silo, self.tube, self.controls.periodic_lateral)
         d = self.particles.diameter
-        vol = self.particles.count * math.pi * d**3 / 6.0 / 0.6
-        base = vol / geo.cross_section + geo.bottom
-        if base <= geo.tube_z_lo:
-            return base
-        below = (geo.tube_z_lo - geo.bottom) * geo.cross_section
-        return geo.tube_z_lo + (vol - below) / (geo.cross_section - geo.tube_wall_area)
+        return geo.fill_height(self.particles.count * math.pi * d**3 / 6.0 / 0.6)
 
     def require_system(self) -> None:
         """Raise ValueError unless the sections of a full run are present."""
