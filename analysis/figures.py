@@ -1,15 +1,12 @@
 """Figures of the paper's families (Figs. 1–4) and of baseline versus controls; one
 function each, returning the matplotlib Figure."""
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.collections import EllipseCollection
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import EllipseCollection  # noqa: E402
-
-from .heights import period_average  # noqa: E402
-from .tracers import tracer_kinematics  # noqa: E402
+from .heights import period_average
+from .tracers import tracer_kinematics
 
 plt.rcParams.update({"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "legend.fontsize": 9,
                      "figure.dpi": 110, "savefig.dpi": 110})
@@ -45,20 +42,25 @@ def fig_snapshot(run, index=-1, slab=None):
     sc.set_clim(-lim, lim)
     ax.add_collection(sc)
     fig.colorbar(sc, ax=ax, label="$v_z$ [m/s]", shrink=0.8)
-    attrs = run.series.attrs  # sizes as the run derived them
-    z_lo = float(run.series.tube_z.sel(time=t, method="nearest"))
-    r_in, r_out, half = attrs["tube_inner_radius_m"], attrs["tube_outer_radius_m"], attrs["lateral_reach_m"]
-    length = run.spec["tube"]["length"]
-    for sgn in (-1, 1):
-        ax.fill_betweenx([z_lo * 1e3, (z_lo + length) * 1e3], sgn * r_in * 1e3, sgn * r_out * 1e3,
-                         color="0.3", label="tube" if sgn > 0 else None)
+    half = run.series.attrs["lateral_reach_m"]
+    shift = float(run.series.tube_z.sel(time=t, method="nearest")) - run.spec["tube"]["bottom"]
     bottom = run.spec["silo"]["bottom"]
     top = float(np.nanmax(z)) * 1e3 + 5
     periodic = run.spec["controls"]["periodic_lateral"]
-    style = dict(color="0.5", lw=1, ls=":") if periodic else dict(color="0.2", lw=2)
-    for sgn in (-1, 1):
-        ax.plot([sgn * half * 1e3] * 2, [bottom * 1e3, top], **style)
-    ax.plot([-half * 1e3, half * 1e3], [bottom * 1e3] * 2, color="0.2", lw=2)
+    labelled = False
+    for wall in run.walls:  # as the wall classes outline themselves (walls.json)
+        dz = shift if wall["moves"] else 0.0
+        for line in wall["outline"]:
+            xs = [p[0] * 1e3 for p in line]
+            zs = [(bottom * 1e3 if k == 0 else top) if p[1] is None else (p[1] + dz) * 1e3 for k, p in enumerate(line)]
+            if wall["moves"]:
+                ax.fill(xs, zs, color="0.3", label=None if labelled else "tube")
+                labelled = True
+            else:
+                ax.plot(xs, zs, color="0.2", lw=2)
+    if periodic:
+        for sgn in (-1, 1):
+            ax.plot([sgn * half * 1e3] * 2, [bottom * 1e3, top], color="0.5", lw=1, ls=":")
     ax.set_xlim(-half * 1e3 - 1, half * 1e3 + 1)
     ax.set_ylim(bottom * 1e3 - 1, top)
     ax.set_xlabel("x [mm]")

@@ -32,6 +32,18 @@ class Run:
     def diameter(self) -> float:
         return self.spec["particles"]["diameter"]
 
+    @property
+    def walls(self) -> list[dict]:
+        """The walls as drawn in the plane y = 0 (walls.json; for a run written before that
+        file existed, derived from its spec by the same wall classes)."""
+        path = self.path / "walls.json"
+        if path.exists():
+            return json.loads(path.read_text())["walls"]
+        from taichi_dem.spec import RunSpec
+        from taichi_dem.system import wall_outlines
+
+        return json.loads(json.dumps(wall_outlines(RunSpec.model_validate(self.spec))))
+
 
 def load_run(path) -> Run:
     """Load a run directory; small files are read into memory, snapshots lazily."""
@@ -39,15 +51,13 @@ def load_run(path) -> Run:
     if not (path / "timeseries.nc").exists():
         raise FileNotFoundError(f"{path}: not a run directory (no timeseries.nc)")
     status_file = path / "status.json"
-    return Run(
-        path=path,
-        spec=json.loads((path / "spec.json").read_text()),
-        status=json.loads(status_file.read_text()) if status_file.exists() else {},
-        series=xr.load_dataset(path / "timeseries.nc"),
-        tracers=xr.load_dataset(path / "tracers.nc"),
-        profiles=xr.load_dataset(path / "profiles.nc"),
-        snapshots=xr.open_dataset(path / "snapshots.nc"),
-    )
+    spec = json.loads((path / "spec.json").read_text())
+    data = dict(series=xr.load_dataset(path / "timeseries.nc"), tracers=xr.load_dataset(path / "tracers.nc"),
+                profiles=xr.load_dataset(path / "profiles.nc"), snapshots=xr.open_dataset(path / "snapshots.nc"))
+    for ds in data.values():  # runs written before the files carried g
+        ds.attrs.setdefault("gravity_m_s2", spec["gravity"])
+    return Run(path=path, spec=spec, status=json.loads(status_file.read_text()) if status_file.exists() else {},
+               **data)
 
 
 def run_labels(runs) -> list[str]:

@@ -3,18 +3,21 @@
 import numpy as np
 import xarray as xr
 
-G = 9.81
+GRAVITY_ATTR = "gravity_m_s2"  # the run's g, an attribute of its files (analysis.load sets it on older runs)
 
 
 def tracer_kinematics(tracers: xr.Dataset) -> xr.Dataset:
     """Vertical displacement z - z0 [m], velocity v_z [m/s] and acceleration dv_z/dt
-    [m/s²] (central differences of the recorded velocity) of every tracer."""
+    [m/s²] (central differences of the recorded velocity) of every tracer; the run's g
+    travels along as the acceleration's attribute ``gravity_m_s2``."""
     acc = tracers["vz"].differentiate("time")
     out = xr.Dataset({"displacement": tracers["z"] - tracers["tracer_z0"], "velocity": tracers["vz"],
                       "acceleration": acc})
     out["displacement"].attrs.update(units="m", long_name="vertical displacement of the tracer")
     out["velocity"].attrs.update(units="m s-1", long_name="vertical velocity of the tracer")
     out["acceleration"].attrs.update(units="m s-2", long_name="vertical acceleration of the tracer")
+    if GRAVITY_ATTR in tracers.attrs:
+        out["acceleration"].attrs[GRAVITY_ATTR] = tracers.attrs[GRAVITY_ATTR]
     return out
 
 
@@ -33,10 +36,15 @@ def phase_lag(signal: xr.DataArray, reference: xr.DataArray, period: float) -> x
     return lag
 
 
-def acceleration_phases(acceleration: xr.DataArray, g: float = G) -> xr.Dataset:
-    """Mean downward and upward acceleration over the phases of a cycle, in units of g:
-    ``down`` is the mean of a over samples with a < 0 (decelerated rise and accelerated
-    fall), ``up`` over samples with a > 0 (decelerated fall and accelerated rise)."""
+def acceleration_phases(acceleration: xr.DataArray, g: float | None = None) -> xr.Dataset:
+    """Mean downward and upward acceleration over the phases of a cycle, in units of the
+    run's g (``g``, else the acceleration's ``gravity_m_s2`` attribute): ``down`` is the mean
+    of a over samples with a < 0 (decelerated rise and accelerated fall), ``up`` over samples
+    with a > 0 (decelerated fall and accelerated rise)."""
+    if g is None:
+        if GRAVITY_ATTR not in acceleration.attrs:
+            raise ValueError(f"acceleration_phases: give g, or an acceleration with the attribute {GRAVITY_ATTR}")
+        g = float(acceleration.attrs[GRAVITY_ATTR])
     a = acceleration
     down = -a.where(a < 0).mean("time") / g
     up = a.where(a > 0).mean("time") / g

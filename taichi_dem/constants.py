@@ -84,6 +84,8 @@ class Constants:
     mu_s_pw: float
     mu_r_pw: float
     gravity: float
+    rolling_stiffness: float = 2.25  # k_r / (k_n (mu_r R_eff)^2) of the spring-dashpot rolling model [-]
+    rolling_damping: float = 0.0     # its damping ratio eta_r [-]
 
 
 def derive(spec: RunSpec) -> Constants:
@@ -118,4 +120,6 @@ def derive(spec: RunSpec) -> Constants:
         mu_s_pw=fr.particle_wall.sliding,
         mu_r_pw=fr.particle_wall.rolling,
         gravity=spec.gravity,
+        rolling_stiffness=spec.contact.rolling_stiffness,
+        rolling_damping=spec.contact.rolling_damping,
     )

@@ -8,13 +8,14 @@ import taichi as ti
 from . import backend
 from .constants import Constants
 from .domain import Domain
-from .contact_law import LawParams, vec3
+from .contact_law import ContactLaw
 from .forces import ForceField, inverse
 from .integrator import VelocityVerlet
 from .neighbors import NeighborList
 from .reorder import MemoryOrder
 from .state import ParticleState
-from .walls import Wall
+from .pairs import turn_flipped
+from .walls import Wall, check_kind
 
 Friction = ti.types.struct(mu_s=ti.f64, mu_r=ti.f64)
 
@@ -26,14 +27,16 @@ class Engine:
     skin/2 since the last rebuild, or every ``rebuild_every`` steps when that is given.
     ``half_list`` picks the force scheme (forces.py): each pair evaluated once and scattered
     by slabs (the default on the CPU), or gathered by both partners (the default on a GPU,
-    and wherever no axis is open for slabs).
+    and wherever no axis is open for slabs). ``law`` is the contact law (contact_law.py;
+    default: the paper's sub-models).
     """
 
     # contact slots per particle when none are asked for: a half list holds each pair once
     DEFAULT_CAPACITY = {True: 12, False: 16}
 
     def __init__(self, consts: Constants, n: int, domain, walls=(), *, skin: float,
-                 capacity: int | None = None, rebuild_every: int | None = None, half_list: bool | None = None):
+                 capacity: int | None = None, rebuild_every: int | None = None, half_list: bool | None = None,
+                 law: ContactLaw | None = None):
         self.n = n
         self.skin = skin
         self.rebuild_every = rebuild_every
@@ -46,19 +49,20 @@ class Engine:
         if half_list is None:
             half_list = backend.active_arch() == "cpu" and not all(self.domain.periodic)
         capacity = capacity or self.DEFAULT_CAPACITY[half_list]
-        self.nlist = NeighborList(n, capacity, self.domain, cell, skin, self.state.serial, half=half_list)
+        self.law = law or ContactLaw()
+        self.nlist = NeighborList(n, capacity, self.domain, cell, skin, self.state.serial, half=half_list,
+                                  history_width=self.law.history_width)
+        self.wall_kinds = tuple(check_kind(w) for w in walls)  # compiled in: an unknown kind fails here
         self.n_walls = len(walls)
         self.walls = Wall.field(shape=max(1, self.n_walls))
-        self.wall_history = ti.Vector.field(3, ti.f64, (n, max(1, self.n_walls)))
-        self.law = LawParams.field(shape=())
+        self.wall_history = ti.Vector.field(self.law.history_width, ti.f64, (n, max(1, self.n_walls)))
         self.pp_friction = Friction.field(shape=())
-        self.wall_kinds = tuple(w.as_struct()["kind"] for w in walls)
         self.forces = ForceField(self.state, self.nlist, self.walls, self.wall_kinds, self.law,
                                  self.pp_friction, self.wall_history)
         self.integrator = VelocityVerlet(self.state, self.nlist.x_ref, self.domain, self.forces)
         # spatial sorting at each rebuild; a system small enough to run serially needs none
-        self.memory_order = None if self.state.serial else MemoryOrder(self.state, self.nlist,
-                                                                        self.wall_history, self.n_walls)
+        self.memory_order = None if self.state.serial else MemoryOrder(
+            self.state, self.nlist, self.wall_history, self.n_walls, self.law.history_signs)
         self.set_constants(consts)
         for k, w in enumerate(walls):
             self.set_wall(k, w)
@@ -66,18 +70,16 @@ class Engine:
     # -- configuration ------------------------------------------------------------
     def set_constants(self, c: Constants) -> None:
         """Material constants, friction of particle-particle contacts, dt and gravity."""
-        self.law[None] = dict(hertz=c.hertz_factor, kt=c.kt_factor, a_n=c.damping_normal,
-                              a_t=c.damping_tangential)
+        self.law.set_constants(c)
         self.pp_friction[None] = dict(mu_s=c.mu_s_pp, mu_r=c.mu_r_pp)
         self.dt = c.dt
         self.forces.gravity[None] = (0.0, 0.0, -c.gravity)
 
     def set_wall(self, k: int, wall) -> None:
         """Replace wall k by one of the same kind (the kinds are compiled into the kernels)."""
-        row = wall.as_struct()
-        if row["kind"] != self.wall_kinds[k]:
+        if check_kind(wall) != self.wall_kinds[k]:
             raise ValueError(f"wall {k}: a {type(wall).__name__} cannot replace a wall of another kind")
-        self.walls[k] = row
+        self.walls[k] = wall.as_struct()
 
     def set_state(self, x, v=None, w=None, radius=None, mass=None, inertia=None,
                   consts: Constants | None = None) -> None:
@@ -148,14 +150,9 @@ class Engine:
                 return n * f.n * (f.m if hasattr(f, "m") and f.m else 1) * per[f.dtype]
             return n * per[f.dtype]
         st = self.state
-        nl = self.nlist
-        return {
-            "state": sum(size(getattr(st, k)) for k in st.VECTORS + st.SCALARS + ("ids", "where")),
-            "neighbours": sum(size(f) for f in (nl.count, nl.partner, nl.history, nl.old_count, nl.old_partner,
-                                                nl.old_history, nl.x_ref, nl.cell_of, nl.cell_particles)),
-            "cells": size(nl.cell_count) + size(nl.cell_start) + size(nl.block_start),
-            "wall_history": size(self.wall_history),
-        }
+        groups = {"state": [f for _, f in st.fields()] + [st.ids, st.where], **self.nlist.field_groups(),
+                  "wall_history": [self.wall_history]}
+        return {name: sum(size(f) for f in fields) for name, fields in groups.items()}
 
     # -- read-out and restart ---------------------------------------------------------
     def get_state(self) -> dict[str, np.ndarray]:
@@ -179,27 +176,29 @@ class Engine:
         return out
 
     def _orient(self, history: np.ndarray, partner: np.ndarray) -> np.ndarray:
-        """Slot histories (memory order) turned between the kernels' orientation of a pair,
-        lower memory slot first, and the saved one, lower particle id first (its own inverse)."""
+        """Slot histories (memory order) turned (pairs.py) between the kernels' orientation of
+        a pair, lower memory slot first, and the saved one, lower particle id first (its own
+        inverse)."""
         ids = self.state.order
-        rows = np.arange(self.n)[:, None]
-        flip = (rows < partner) != (ids[:, None] < ids[partner])
-        return np.where(flip[..., None], -history, history)
+        return turn_flipped(history, np.arange(self.n)[:, None], partner, ids[:, None], ids[partner],
+                            self.law.history_signs)
 
     def restore(self, st: dict) -> None:
         """Load a ``get_state`` dict exactly (no rebuild, no force evaluation)."""
         if st["x"].shape[0] != self.n:
             raise ValueError(f"state holds {st['x'].shape[0]} particles, engine has {self.n}")
+        width = st["contact_history"].shape[-1]
+        if width != self.law.history_width:
+            raise ValueError(f"state has {width} history components per contact, this contact law "
+                             f"({', '.join(self.law.names.values())}) keeps {self.law.history_width}")
         order = st.get("memory_order")
         self.state.reset_order(order)
         order = self.state.order
         where = self.state.where.to_numpy()
-        self.state.set(**{k: st[k] for k in self.state.VECTORS + self.state.SCALARS})
-        self.nlist.count.from_numpy(np.ascontiguousarray(st["contact_count"][order]))
+        self.state.set(**{k: st[k] for k in self.state.NAMES})
         partner = where[st["contact_partner"][order]]
-        self.nlist.partner.from_numpy(np.ascontiguousarray(partner))
-        self.nlist.history.from_numpy(np.ascontiguousarray(self._orient(st["contact_history"][order], partner)))
-        self.nlist.x_ref.from_numpy(np.ascontiguousarray(st["x_ref"][order]))
+        self.nlist.load(st["contact_count"][order], partner, self._orient(st["contact_history"][order], partner),
+                        st["x_ref"][order])
         self.wall_history.from_numpy(np.ascontiguousarray(st["wall_history"][order]))
         self.steps = int(st["steps"])
         self._last_rebuild = int(st["last_rebuild"])

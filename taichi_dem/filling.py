@@ -47,7 +47,8 @@ FILL_FORMAT = 2  # raise when the filling procedure changes, so older cached pac
 
 def cache_key(spec) -> str:
     data = spec.model_dump(mode="json")
-    keep = {k: data[k] for k in ("particles", "material", "friction", "silo", "tube", "filling", "gravity")}
+    keep = {k: data[k] for k in ("particles", "material", "friction", "contact", "silo", "tube", "filling",
+                                     "gravity")}
     keep["numerics"] = {k: data["numerics"][k] for k in ("dt_fraction", "skin_fraction", "contact_capacity", "seed")}
     keep["periodic_lateral"] = data["controls"]["periodic_lateral"]
     keep["fill_format"] = FILL_FORMAT

@@ -15,8 +15,9 @@ both deterministic on any thread count (no float atomics):
 
 import taichi as ti
 
-from .contact_law import contact_force, vec3
 from .domain import min_image
+from .pairs import canonical
+from .types import vec3
 from .walls import wall_contact, wall_motion
 
 CPU_BLOCK = 512  # iterations per task of a parallel loop on Taichi 1.7's CPU backend
@@ -30,7 +31,7 @@ def inverse(dt: float) -> float:
 @ti.data_oriented
 class ForceField:
     def __init__(self, state, nlist, walls, wall_kinds, law, pp_friction, wall_history):
-        self.state, self.nlist, self.walls, self.law = state, nlist, walls, law
+        self.state, self.nlist, self.walls, self.law = state, nlist, walls, law  # law: ContactLaw
         self.wall_kinds = tuple(wall_kinds)  # compiled in: each wall's code is its kind's only
         self.n_walls = len(self.wall_kinds)
         self.period = nlist.period
@@ -76,26 +77,26 @@ class ForceField:
                                          self.wall_vel[k])
             if delta > 0.0:
                 vc = vw - v[i] - w[i].cross(ri * en)
-                fn, ft, mr, xi = contact_force(
+                fn, ft, mr, xi = self.law.force(
                     en, delta, vc, w[i], ri, inertia, self.wall_history[i, k],
-                    self.walls[k].mu_s, self.walls[k].mu_r, self.law[None], dt, inv_dt)
+                    self.walls[k].mu_s, self.walls[k].mu_r, dt, inv_dt)
                 self.wall_history[i, k] = xi
                 force += fn + ft
                 torque += (ri * en).cross(ft) + mr
             elif self.wall_history[i, k].norm_sqr() > 0.0:  # contact open: history deleted
-                self.wall_history[i, k] = vec3(0.0)
+                self.wall_history[i, k] = self.law.history_type(0.0)
         return force, torque
 
     @ti.func
     def _pair(self, i, s, dt, inv_dt):
-        """Contact of particle i's slot s (PHYSICS.md §2): updates its history and returns
-        (partner j, force on i, torque on i, torque on j); the force on j is minus that on i."""
+        """Contact of particle i's slot s (docs/MODEL.md §2), in the pair's canonical
+        orientation (pairs.py): updates its history and returns (partner j, force on i,
+        torque on i, torque on j); the force on j is minus that on i."""
         x, v, w = ti.static(self.state.x, self.state.v, self.state.w)
         radius, inertia = ti.static(self.state.radius, self.state.inertia)
         history = ti.static(self.nlist.history)
         j = self.nlist.partner[i, s]
-        a, b = ti.min(i, j), ti.max(i, j)
-        sign = 1.0 if i == a else -1.0
+        a, b, sign = canonical(i, j)
         d = min_image(x[b] - x[a], self.period)
         ra, rb = radius[a], radius[b]
         d2 = d.norm_sqr()
@@ -110,9 +111,9 @@ class ForceField:
                 r_eff, i_eff = ra * rb / (ra + rb), ia * ib / (ia + ib)
             # surface velocity of b relative to a at the contact: v_b - v_a + ω_b×(-r_b en) - ω_a×(r_a en)
             vc = v[b] - v[a] - (ra * w[a] + rb * w[b]).cross(en)
-            fn, ft, mr, xi = contact_force(
+            fn, ft, mr, xi = self.law.force(
                 en, delta, vc, w[a] - w[b], r_eff, i_eff, history[i, s],
-                self.pp_friction[None].mu_s, self.pp_friction[None].mu_r, self.law[None], dt, inv_dt)
+                self.pp_friction[None].mu_s, self.pp_friction[None].mu_r, dt, inv_dt)
             history[i, s] = xi
             f_i = sign * (fn + ft)
             # lever arm of particle p toward the contact point: R_p (sign_p en) × (sign_p ft)
@@ -120,7 +121,7 @@ class ForceField:
             t_i = radius[i] * arm + sign * mr
             t_j = radius[j] * arm - sign * mr
         elif history[i, s].norm_sqr() > 0.0:  # contact open: history deleted (written only
-            history[i, s] = vec3(0.0)         # when set, sparing the memory traffic)
+            history[i, s] = self.law.history_type(0.0)  # when set, sparing the memory traffic)
         return j, f_i, t_i, t_j
 
     @ti.func

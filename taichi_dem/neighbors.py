@@ -1,8 +1,9 @@
 """Cell-list neighbour search with a Verlet skin and per-particle contact slots.
 
 Each particle owns ``capacity`` slots: the memory slots of its partners within
-R_i + R_j + skin, sorted, and the tangential history ξ of each pair (always in the pair's
-canonical orientation, lower slot first). Two layouts:
+R_i + R_j + skin, sorted, and the history of each pair, an opaque vector of
+``history_width`` components (contact_law.py) always in the pair's canonical orientation
+(pairs.py), which no change of owner alters. Two layouts:
 
 - ``half=False`` (full list): every pair sits in both partners' slots; each particle gathers
   its own forces (no scatter), which suits the GPU.
@@ -25,8 +26,8 @@ import math
 import numpy as np
 import taichi as ti
 
-from .contact_law import vec3
 from .domain import min_image
+from .types import vec3
 
 
 class ContactOverflowError(RuntimeError):
@@ -42,8 +43,9 @@ class NeighborList:
     MAX_CELLS = 50_000_000
 
     def __init__(self, n: int, capacity: int, domain, cell_size: float, skin: float, serial: bool = False,
-                 half: bool = False):
+                 half: bool = False, history_width: int = 3):
         self.n, self.capacity, self.skin, self.serial = n, capacity, skin, serial
+        self.history_type = ti.types.vector(history_width, ti.f64)
         self.domain = domain
         self.lo = np.asarray(domain.lo, dtype=np.float64)
         extent = np.asarray(domain.hi, dtype=np.float64) - self.lo
@@ -82,10 +84,10 @@ class NeighborList:
         self.cell_particles = ti.field(ti.i32, n)
         self.count = ti.field(ti.i32, n)  # active slots per particle
         self.partner = ti.field(ti.i32, (n, capacity))
-        self.history = ti.Vector.field(3, ti.f64, (n, capacity))  # ξ per slot [m]
+        self.history = ti.Vector.field(history_width, ti.f64, (n, capacity))  # per slot, canonical orientation
         self.old_count = ti.field(ti.i32, n)
         self.old_partner = ti.field(ti.i32, (n, capacity))
-        self.old_history = ti.Vector.field(3, ti.f64, (n, capacity))
+        self.old_history = ti.Vector.field(history_width, ti.f64, (n, capacity))
         self.x_ref = ti.Vector.field(3, ti.f64, n)  # positions at the last rebuild
         self.max_candidates = ti.field(ti.i32, ())
         self.outside = ti.field(ti.i32, ())
@@ -240,14 +242,15 @@ class NeighborList:
                     self.partner[i, b + 1] = self.partner[i, b]
                     b -= 1
                 self.partner[i, b + 1] = key
-            # carry ξ from the old sorted list by partner id (merge)
+            # carry the history from the old sorted list by partner id (merge); its orientation
+            # is the pair's, whoever owned it (pairs.py)
             p = 0
             n_old = self.old_count[i]
             for s in range(m):
                 j = self.partner[i, s]
                 while p < n_old and self.old_partner[i, p] < j:
                     p += 1
-                xi = vec3(0.0)
+                xi = self.history_type(0.0)
                 if p < n_old and self.old_partner[i, p] == j:
                     xi = self.old_history[i, p]
                 else:  # ownership moved (or the list was a half list): the pair was in j's slots
@@ -280,6 +283,19 @@ class NeighborList:
         self.count.fill(0)
         self.history.fill(0.0)
         self.partner.fill(0)
+
+    def load(self, count, partner, history, x_ref) -> None:
+        """Set the contact slots (memory order, canonical orientation) and the rebuild
+        reference positions, as ``export`` gives them; then call ``bin(x_ref)``."""
+        for field, arr in ((self.count, count), (self.partner, partner), (self.history, history),
+                           (self.x_ref, x_ref)):
+            field.from_numpy(np.ascontiguousarray(arr))
+
+    def field_groups(self) -> dict[str, list]:
+        """Its Taichi fields by purpose, for memory accounting."""
+        return {"neighbours": [self.count, self.partner, self.history, self.old_count, self.old_partner,
+                               self.old_history, self.x_ref, self.cell_of, self.cell_particles],
+                "cells": [self.cell_count, self.cell_start, self.block_start]}
 
     def export(self) -> dict[str, np.ndarray]:
         return {"count": self.count.to_numpy(), "partner": self.partner.to_numpy(),

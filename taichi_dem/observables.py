@@ -1,4 +1,5 @@
-"""Observables of the capillarity system, reduced on the device (PHYSICS.md §7).
+"""Observables of the capillarity system, reduced on the device (docs/MODEL.md §7); their
+names, units and files are the variable table's (variables.py).
 
 Per sample: z-histograms of the particles in the tube's core cylinder (r < r_in, at any
 height, so the column's surface is defined even when it sinks below the tube's lower end)
@@ -9,9 +10,9 @@ disc that centres can reach, r <= r_in - R. Only these small arrays move to the 
 integers (atomics in any order are exact), and the floating-point sums are taken by fixed
 blocks of particles, each summed in slot order, then over the blocks in order.
 
-Free-surface height of a region (inside / outside the tube): with n_layer the number of
-spheres in one close-packed monolayer of the region's cross-section (packing fraction
-0.9069 in 2-D), the surface is the z below which all but n_layer/2 of the region's
+Free-surface height of a region (inside / outside the tube; variables.SURFACE): with n_layer
+the number of spheres in one close-packed monolayer of the region's cross-section (packing
+fraction 0.9069 in 2-D), the surface is the z below which all but n_layer/2 of the region's
 particles lie, plus one radius. A few grains thrown up cannot move it. The column's
 region reaches below the tube's end: while the column stands above the end this changes
 nothing (only the top of the region sets the surface); when it sinks below, the column
@@ -23,10 +24,12 @@ import math
 import numpy as np
 import taichi as ti
 
-from .contact_law import vec3
+from .types import vec3
 from .domain import min_image
 
 HEX_PACKING_2D = math.pi / (2.0 * math.sqrt(3.0))
+# the device's scalar sums, by name: slot in Observer.sums
+SUMS = {name: k for k, name in enumerate(("kinetic_energy", "contacts", "tube_vz_sum", "tube_particles"))}
 
 
 @ti.data_oriented
@@ -45,7 +48,7 @@ class Observer:
         self.r2_centres = 0.5 * (edges[:-1] ** 2 + edges[1:] ** 2)  # area-weighted centre of each bin
         self.hist_in = ti.field(ti.i32, self.nz)
         self.hist_out = ti.field(ti.i32, self.nz)
-        self.sums = ti.field(ti.f64, 4)  # kinetic energy, contacts, sum v_z in tube, n in tube
+        self.sums = ti.field(ti.f64, len(SUMS))
         self.prof_sum = ti.field(ti.f64, profile_bins)
         self.prof_count = ti.field(ti.i32, profile_bins)
         self.contacts = ti.field(ti.i32, ())
@@ -69,7 +72,7 @@ class Observer:
         for k in range(self.nz):
             self.hist_in[k] = 0
             self.hist_out[k] = 0
-        for k in range(4):
+        for k in range(ti.static(len(SUMS))):
             self.sums[k] = 0.0
         self.contacts[None] = 0
         self.tube_count[None] = 0
@@ -103,12 +106,12 @@ class Observer:
             self.block_sums[b] = ti.Vector([ke, vz])
         ti.loop_config(serialize=True)  # the blocks' sums in block order: reproducible bits
         for b in range(nblock):
-            self.sums[0] += self.block_sums[b][0]
-            self.sums[2] += self.block_sums[b][1]
+            self.sums[ti.static(SUMS["kinetic_energy"])] += self.block_sums[b][0]
+            self.sums[ti.static(SUMS["tube_vz_sum"])] += self.block_sums[b][1]
             for q in range(nbins):
                 self.prof_sum[q] += self.block_profile[b, q]
-        self.sums[1] = ti.cast(self.contacts[None], ti.f64)
-        self.sums[3] = ti.cast(self.tube_count[None], ti.f64)
+        self.sums[ti.static(SUMS["contacts"])] = ti.cast(self.contacts[None], ti.f64)
+        self.sums[ti.static(SUMS["tube_particles"])] = ti.cast(self.tube_count[None], ti.f64)
 
     def set_tracers(self, ids: np.ndarray) -> None:
         """Particle ids to gather (a negative id gathers particle 0; the caller masks it).
@@ -146,13 +149,14 @@ class Observer:
     def sample(self, tube_lo: float) -> dict:
         """One time-series record (SI units); accumulates the radial profile."""
         self._reduce(tube_lo)
-        sums = self.sums.to_numpy()
+        sums = dict(zip(SUMS, self.sums.to_numpy()))
         column = self.surface(self.hist_in.to_numpy(), self.layer_in)
         bed = self.surface(self.hist_out.to_numpy(), self.layer_out)
-        n_tube = sums[3]
+        n_tube = sums["tube_particles"]
         return {"column_height": column, "bed_height": bed, "capillary_rise": column - bed,
-                "tube_mean_vz": sums[2] / n_tube if n_tube else float("nan"),
-                "tube_particles": int(n_tube), "kinetic_energy": sums[0], "contacts": int(sums[1])}
+                "tube_mean_vz": sums["tube_vz_sum"] / n_tube if n_tube else float("nan"),
+                "tube_particles": int(n_tube), "kinetic_energy": sums["kinetic_energy"],
+                "contacts": int(sums["contacts"])}
 
     def take_profile(self) -> tuple[np.ndarray, np.ndarray]:
         """Mean v_z per (r/r_in)^2 bin since the last call, and the counts; then reset."""
@@ -232,4 +236,4 @@ class TracerSets:
         self.z0 = np.asarray(st["tracer_z0"], dtype=np.float64).copy()
 
 
-__all__ = ["Observer", "TracerSets", "choose_tracers", "vec3"]
+__all__ = ["Observer", "TracerSets", "choose_tracers"]

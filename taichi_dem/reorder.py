@@ -2,10 +2,10 @@
 
 A mixing bed scatters neighbours across memory, and the contact loops then wait on memory
 instead of computing. At every neighbour rebuild the particles are moved to the order of
-the cell list (slab, cell, index), each with its whole state: position, velocities,
-forces, radius, mass, inertia, wall history and contact slots (partner indices renamed,
-slots re-sorted, the history of a pair negated where its canonical orientation, lower memory
-slot first, flips). ``state.ids`` names the particle in each memory slot; ``state.get``
+the cell list (slab, cell, index), each with its whole state: every field of the declared
+record (state.PARTICLE_FIELDS), the ids, the wall history and the contact slots (partner
+indices renamed, slots re-sorted, the history of a pair turned by the rule of pairs.py where
+its orientation flips). ``state.ids`` names the particle in each memory slot; ``state.get``
 and ``state.set`` speak particle ids, so the order is invisible outside the kernels.
 The cell list moves along (same cells, and memory slot k is the k-th entry), so it needs
 no second binning. The scratch space is the neighbour list's previous-slot buffers, which
@@ -14,15 +14,47 @@ the rebuild then fills: sorting costs no memory.
 
 import taichi as ti
 
+from .pairs import flipped, turn
+
 
 @ti.data_oriented
 class MemoryOrder:
-    def __init__(self, state, nlist, wall_history, n_walls):
+    def __init__(self, state, nlist, wall_history, n_walls, history_signs):
         self.state, self.nlist, self.wall_history, self.n_walls = state, nlist, wall_history, n_walls
+        self.signs = tuple(history_signs)
+        self.rows = nlist.old_history.n  # float64 components per scratch slot
+        for decl, _ in state.fields():
+            if decl.width > self.rows * nlist.capacity:
+                raise ValueError(f"particle field {decl.name}: {decl.width} components do not fit the "
+                                 f"reordering's scratch of {self.rows * nlist.capacity}")
 
     @ti.func
-    def _move_vec(self, field: ti.template()):
+    def _move(self, field: ti.template(), width: ti.template()):
+        """Permute one per-particle float64 field (``width`` components) through the scratch."""
         new, scratch = ti.static(self.state.where, self.nlist.old_history)
+        rows = ti.static(self.rows)
+        if ti.static(width == rows):
+            for i in range(self.state.n):
+                scratch[new[i], 0] = field[i]
+            for i in range(self.state.n):
+                field[i] = scratch[i, 0]
+        elif ti.static(width == 1):
+            for i in range(self.state.n):
+                scratch[new[i], 0][0] = field[i]
+            for i in range(self.state.n):
+                field[i] = scratch[i, 0][0]
+        else:
+            for i in range(self.state.n):
+                for c in ti.static(range(width)):
+                    scratch[new[i], c // rows][c % rows] = field[i][c]
+            for i in range(self.state.n):
+                for c in ti.static(range(width)):
+                    field[i][c] = scratch[i, c // rows][c % rows]
+
+    @ti.func
+    def _move_index(self, field: ti.template()):
+        """Permute one per-particle int32 field through the integer scratch."""
+        new, scratch = ti.static(self.state.where, self.nlist.old_partner)
         for i in range(self.state.n):
             scratch[new[i], 0] = field[i]
         for i in range(self.state.n):
@@ -35,19 +67,11 @@ class MemoryOrder:
         new = ti.static(st.where)  # used as 'new slot of the particle in slot i' until the end
         for k in range(st.n):
             new[nl.cell_particles[k]] = k
-        for field in ti.static((st.x, st.v, st.w, st.f, st.t)):
-            self._move_vec(field)
-        for i in range(st.n):  # scalars travel together in one scratch vector
-            nl.old_history[new[i], 0] = ti.Vector([st.radius[i], st.mass[i], st.inertia[i]])
-            nl.old_partner[new[i], 0] = st.ids[i]
+        for decl, field in ti.static(st.fields()):
+            self._move(field, decl.width)
+        self._move_index(st.ids)
+        self._move_index(nl.cell_of)  # the cell list follows: same cells, and slot k is now k-th in it
         for i in range(st.n):
-            p = nl.old_history[i, 0]
-            st.radius[i], st.mass[i], st.inertia[i] = p[0], p[1], p[2]
-            st.ids[i] = nl.old_partner[i, 0]
-        for i in range(st.n):  # the cell list follows: same cells, and slot k is now k-th in it
-            nl.old_partner[new[i], 0] = nl.cell_of[i]
-        for i in range(st.n):
-            nl.cell_of[i] = nl.old_partner[i, 0]
             nl.cell_particles[i] = i
         for k in ti.static(range(self.n_walls)):
             for i in range(st.n):
@@ -63,8 +87,8 @@ class MemoryOrder:
                 j = nl.partner[i, s]
                 key = new[j]
                 xi = nl.history[i, s]
-                if (i < j) != (row < key):  # the pair's orientation (lower slot first) flipped
-                    xi = -xi
+                if flipped(i, j, row, key):
+                    xi = turn(xi, self.signs)
                 b = s - 1
                 while b >= 0 and nl.old_partner[row, b] > key:
                     nl.old_partner[row, b + 1] = nl.old_partner[row, b]

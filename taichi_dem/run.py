@@ -89,148 +89,217 @@ def main(argv=None) -> int:
 
 
 def execute(spec, run_dir: Path, resuming: bool, args) -> int:
-    from tqdm import tqdm
-
+    """The run in named steps (``VibratedRun``), under the one error policy (``_failure``)."""
     from . import backend
-    from .rundir import load_checkpoint, save_checkpoint, versions, write_json, write_status
+    from .rundir import versions, write_json, write_status
 
-    arch = args.arch or spec.numerics.arch
-    device = backend.init(arch, args.threads or spec.numerics.cpu_threads)
-    from .constants import derive
-    from .drive import Drive
-    from .filling import FillError, fill
-    from .neighbors import ContactOverflowError, DomainError
-    from .observables import Observer, TracerSets
-    from .observables import __doc__ as observables_doc
-    from .system import Geometry, build_engine, set_vibration
-    from .writers import open_outputs
-
+    device = backend.init(args.arch or spec.numerics.arch, args.threads or spec.numerics.cpu_threads)
     write_json(run_dir / "spec.json", spec.model_dump(mode="json"))
     write_json(run_dir / "versions.json", {**versions(), "device": device})
-    consts0 = derive(spec)
-    sched = Schedule(spec, consts0.dt)
-    consts = derive(spec.model_copy(update={"numerics": spec.numerics.model_copy(
-        update={"dt_fraction": consts0.t_col / sched.dt})}))
-    geo = Geometry.of(spec)
-    vib = spec.vibration
-    drive = Drive.of(vib)
     write_status(run_dir, "running", device=device, phase="filling")
-    log = (lambda msg: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+    run = None
     try:
-        ckpt = load_checkpoint(run_dir) if resuming else None
-        engine = build_engine(spec, consts=consts)
-        bins = spec.profile_bin_count()
-        observer = Observer(engine, geo, consts.radius, bins)
-        tracers = TracerSets(spec, sched, geo, 2 * consts.radius)
-        bed = {}
-        if ckpt is None:
-            start = fill(spec, args.cache, progress=log)
-            bed = {k: float(v) for k, v in start.items() if k.startswith("bed_")}
-            start = {**start, "steps": np.int64(0), "last_rebuild": np.int64(0)}
-            engine.restore(start)
-            set_vibration(engine, spec, consts, on=True)
-            engine.refresh_forces()
-            first = observer.sample(geo.tube_z_lo)
-            observer.take_profile()  # the sample that chose the tracers is not a profile sample
-            tracers.choose_due(0, start["x"], geo.tube_z_lo, first["column_height"])
-            k0 = 0
+        run = VibratedRun(spec, run_dir, device, args)
+        run.prepare()
+        if resuming:
+            run.restore()
         else:
-            set_vibration(engine, spec, consts, on=True)
-            engine.restore(ckpt)
-            observer.restore_profile(ckpt)
-            tracers.restore(ckpt)
-            k0 = int(ckpt["sample"])
-            obs = {"column_height": float(ckpt.get("column_height", np.nan))}  # the sample before the next
-        observer.set_tracers(tracers.ids)
+            run.start(args.cache)
+        run.open_files(resumed=resuming)
+        run.sample_loop()
+    except BaseException as err:  # noqa: BLE001 - every failure is reported by one policy
+        return _failure(err, run_dir, device, spec)
+    run.finish()
+    return 0
+
+
+def _failure(err: BaseException, run_dir: Path, device: str, spec) -> int:
+    """The error policy: status.json says why, outputs are kept, exit code 1 (a non-Exception
+    other than an interrupt is re-raised)."""
+    from .filling import FillError
+    from .geometry import Geometry
+    from .neighbors import ContactOverflowError, DomainError
+    from .rundir import write_status
+
+    if isinstance(err, DomainError):
+        geo = Geometry.of(spec)
+        reason = (f"{err}. The domain reaches z = {geo.top:.4g} m (silo.bottom + silo.height) and the tube's top "
+                  f"z = {geo.tube_z_hi:.4g} m at rest (tube.bottom + tube.length): raise silo.height, and "
+                  f"tube.length if the column reached the tube's top")
+    elif isinstance(err, (ContactOverflowError, FillError)):
+        reason = str(err)
+    elif isinstance(err, KeyboardInterrupt):
+        write_status(run_dir, "failed", device=device, reason="interrupted; continue with --resume")
+        return 1
+    elif isinstance(err, Exception):  # anything else: keep the outputs, say why, keep the traceback
+        import traceback
+
+        (run_dir / "traceback.txt").write_text("".join(traceback.format_exception(err)))
+        reason = f"{type(err).__name__}: {err} (traceback in {run_dir / 'traceback.txt'}; continue with --resume)"
+    else:
+        raise err
+    write_status(run_dir, "failed", device=device, reason=reason)
+    print(f"error: run failed: {reason}", file=sys.stderr)
+    return 1
+
+
+class VibratedRun:
+    """One run's steps: ``prepare`` (constants, engine, observer, tracers), ``start`` (fill
+    and the first sample) or ``restore`` (from the checkpoint), ``open_files`` (outputs,
+    truncated to the checkpoint on resume), ``sample_loop`` (steps, samples, profiles,
+    snapshots, checkpoints, progress), ``finish``."""
+
+    def __init__(self, spec, run_dir: Path, device: str, args):
+        self.spec, self.run_dir, self.device, self.args = spec, run_dir, device, args
+        self.ckpt = None
+        self.bed = {}
+        self.obs = {}
+
+    def prepare(self) -> None:
+        from .constants import derive
+        from .drive import Drive
+        from .observables import Observer, TracerSets
+        from .rundir import write_json
+        from .system import Geometry, build_engine, wall_outlines
+
+        spec = self.spec
+        write_json(self.run_dir / "walls.json", {"walls": wall_outlines(spec)})
+        consts0 = derive(spec)
+        self.sched = Schedule(spec, consts0.dt)
+        self.consts = derive(spec.model_copy(update={"numerics": spec.numerics.model_copy(
+            update={"dt_fraction": consts0.t_col / self.sched.dt})}))
+        self.geo = Geometry.of(spec)
+        self.drive = Drive.of(spec.vibration)
+        self.engine = build_engine(spec, consts=self.consts)
+        self.bins = spec.profile_bin_count()
+        self.observer = Observer(self.engine, self.geo, self.consts.radius, self.bins)
+        self.tracers = TracerSets(spec, self.sched, self.geo, 2 * self.consts.radius)
+
+    def start(self, cache) -> None:
+        """Fill (or reuse the cached packing), switch the vibration on, take sample 0's
+        observables and choose the first tracers."""
+        from .filling import fill
+        from .system import set_vibration
+
+        log = (lambda msg: None) if self.args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+        start = fill(self.spec, cache, progress=log)
+        self.bed = {k: float(v) for k, v in start.items() if k.startswith("bed_")}
+        start = {**start, "steps": np.int64(0), "last_rebuild": np.int64(0)}
+        self.engine.restore(start)
+        set_vibration(self.engine, self.spec, self.consts, on=True)
+        self.engine.refresh_forces()
+        first = self.observer.sample(self.geo.tube_z_lo)
+        self.observer.take_profile()  # the sample that chose the tracers is not a profile sample
+        self.tracers.choose_due(0, start["x"], self.geo.tube_z_lo, first["column_height"])
+        self.k0 = 0
+        self.observer.set_tracers(self.tracers.ids)
+
+    def restore(self) -> None:
+        """Continue from the checkpoint: engine, profile sums, tracers, sample index."""
+        from .rundir import load_checkpoint
+        from .system import set_vibration
+
+        self.ckpt = ckpt = load_checkpoint(self.run_dir)
+        set_vibration(self.engine, self.spec, self.consts, on=True)
+        self.engine.restore(ckpt)
+        self.observer.restore_profile(ckpt)
+        self.tracers.restore(ckpt)
+        self.k0 = int(ckpt["sample"])
+        self.obs = {"column_height": float(ckpt.get("column_height", np.nan))}  # the sample before the next
+        self.observer.set_tracers(self.tracers.ids)
+
+    def open_files(self, resumed: bool) -> None:
+        from .observables import __doc__ as observables_doc
+        from .writers import open_outputs
+
+        spec, geo, vib = self.spec, self.geo, self.spec.vibration
         attrs = {"title": f"taichi_dem run {spec.name}", "Conventions": "CF-1.8",
-                 "observables": observables_doc, "period_s": 1.0 / vib.frequency, "dt_s": consts.dt,
+                 "observables": observables_doc, "period_s": 1.0 / vib.frequency, "dt_s": self.consts.dt,
                  "tube_inner_radius_m": geo.tube_r_in, "tube_outer_radius_m": geo.tube_r_out,
                  "lateral_reach_m": geo.lateral_reach, "regime": spec.regime(),
                  "filling_method": spec.filling.method, "vibration_start": vib.start,
-                 "vibration_amplitude_m": vib.amplitude, "vibration_frequency_Hz": vib.frequency, **bed}
-        files = open_outputs(run_dir, tracers.size, bins, engine.n, attrs)
-        if ckpt is None:
-            files["tracers"].write_static(tracer=np.arange(tracers.size), **tracers.static())
-            files["profiles"].write_static(r2=observer.r2_centres)
-            files["snapshots"].write_static(particle=np.arange(engine.n), radius=engine.state.get()["radius"])
+                 "vibration_amplitude_m": vib.amplitude, "vibration_frequency_Hz": vib.frequency,
+                 "gravity_m_s2": spec.gravity, **self.bed}
+        self.files = files = open_outputs(self.run_dir, self.tracers.size, self.bins, self.engine.n, attrs)
+        if not resumed:
+            files["tracers"].write_static(tracer=np.arange(self.tracers.size), **self.tracers.static())
+            files["profiles"].write_static(r2=self.observer.r2_centres)
+            files["snapshots"].write_static(particle=np.arange(self.engine.n),
+                                            radius=self.engine.state.get()["radius"])
+            self.obs = self.record()
+            self.snapshot()
         else:  # drop whatever was written after the checkpoint
+            k0, ckpt = self.k0, self.ckpt
             files["timeseries"].truncate(k0 + 1)
             files["tracers"].truncate(k0 + 1)
-            files["profiles"].truncate(k0 // sched.samples_per_period)
+            files["profiles"].truncate(k0 // self.sched.samples_per_period)
             files["snapshots"].truncate(int(ckpt["snapshots"]))
 
-        def record(k):
-            t = engine.time
-            tube_lo = geo.tube_z_lo + drive.offset(t)
-            obs = observer.sample(tube_lo)
-            files["timeseries"].append(time=t, tube_z=tube_lo, tube_vz=drive.velocity(t), **obs)
-            xv = observer.tracers()
-            xv[tracers.ids < 0] = np.nan  # sets not chosen yet
-            files["tracers"].append(time=t, **{k: xv[:, c] for c, k in enumerate(("x", "y", "z", "vx", "vy", "vz"))})
-            return obs
+    # -- one sample ---------------------------------------------------------------------
+    def record(self) -> dict:
+        """The time-series and tracer records of the current state."""
+        t = self.engine.time
+        tube_lo = self.geo.tube_z_lo + self.drive.offset(t)
+        obs = self.observer.sample(tube_lo)
+        self.files["timeseries"].append(time=t, tube_z=tube_lo, tube_vz=self.drive.velocity(t), **obs)
+        xv = self.observer.tracers()
+        xv[self.tracers.ids < 0] = np.nan  # sets not chosen yet
+        self.files["tracers"].append(time=t, **{k: xv[:, c] for c, k in enumerate(("x", "y", "z", "vx", "vy", "vz"))})
+        return obs
 
-        def snapshot():
-            st = engine.state.get()
-            files["snapshots"].append(snapshot=len(files["snapshots"]), time=engine.time, x=st["x"][:, 0], y=st["x"][:, 1], z=st["x"][:, 2],
-                                      vx=st["v"][:, 0], vy=st["v"][:, 1], vz=st["v"][:, 2])
+    def snapshot(self) -> None:
+        st = self.engine.state.get()
+        snaps = self.files["snapshots"]
+        snaps.append(snapshot=len(snaps), time=self.engine.time, x=st["x"][:, 0], y=st["x"][:, 1], z=st["x"][:, 2],
+                     vx=st["v"][:, 0], vy=st["v"][:, 1], vz=st["v"][:, 2])
 
-        if ckpt is None:
-            obs = record(0)
-            snapshot()
-        write_status(run_dir, "running", device=device, phase="vibrating")
-        bar = tqdm(total=sched.total, initial=k0, unit="sample", disable=args.quiet, file=sys.stderr,
+    def checkpoint(self, k: int) -> None:
+        from .rundir import save_checkpoint
+
+        save_checkpoint(self.run_dir, {**self.engine.get_state(), **self.observer.profile_state(),
+                                       **self.tracers.state(), "sample": np.int64(k),
+                                       "column_height": np.float64(self.obs["column_height"]),
+                                       "snapshots": np.int64(len(self.files["snapshots"]))})
+
+    def sample_loop(self) -> None:
+        from tqdm import tqdm
+
+        from .rundir import write_status
+
+        sched, engine, files, vib = self.sched, self.engine, self.files, self.spec.vibration
+        write_status(self.run_dir, "running", device=self.device, phase="vibrating")
+        bar = tqdm(total=sched.total, initial=self.k0, unit="sample", disable=self.args.quiet, file=sys.stderr,
                    bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} samples [{elapsed}<{remaining}] {postfix}")
         t_wall, s_wall = time.perf_counter(), engine.steps
-        for k in range(k0 + 1, sched.total + 1):
+        for k in range(self.k0 + 1, sched.total + 1):
             engine.step(sched.per_sample)
-            if tracers.choose_due(k, lambda: engine.get_state()["x"], geo.tube_z_lo + drive.offset(engine.time),
-                                  obs["column_height"]):
-                observer.set_tracers(tracers.ids)
-                files["tracers"].write_static(**tracers.static())
-            obs = record(k)
+            if self.tracers.choose_due(k, lambda: engine.get_state()["x"],
+                                       self.geo.tube_z_lo + self.drive.offset(engine.time),
+                                       self.obs["column_height"]):
+                self.observer.set_tracers(self.tracers.ids)
+                files["tracers"].write_static(**self.tracers.static())
+            self.obs = self.record()
             if k % sched.samples_per_period == 0:
-                mean_vz, count = observer.take_profile()
+                mean_vz, count = self.observer.take_profile()
                 files["profiles"].append(period=k // sched.samples_per_period - 1,
                                          period_start=engine.time - 1.0 / vib.frequency, mean_vz=mean_vz, samples=count)
             if k % sched.snapshot_every == 0 or k == sched.total:
-                snapshot()
+                self.snapshot()
             if k % sched.checkpoint_every == 0 and k < sched.total:
-                save_checkpoint(run_dir, {**engine.get_state(), **observer.profile_state(),
-                                          **tracers.state(), "sample": np.int64(k),
-                                          "column_height": np.float64(obs["column_height"]),
-                                          "snapshots": np.int64(len(files["snapshots"]))})
+                self.checkpoint(k)
             if k % sched.samples_per_period == 0:
-                write_status(run_dir, "running", device=device, phase="vibrating", progress=k / sched.total)
+                write_status(self.run_dir, "running", device=self.device, phase="vibrating", progress=k / sched.total)
             rate = (engine.steps - s_wall) / max(time.perf_counter() - t_wall, 1e-9)
-            bar.set_postfix_str(f"period {k / sched.samples_per_period:.2f}/{vib.periods:g}, "
-                                f"t = {engine.time:.4f} s, {rate:.0f} steps/s, rise {obs['capillary_rise'] * 1e3:.2f} mm")
+            bar.set_postfix_str(f"period {k / sched.samples_per_period:.2f}/{vib.periods:g}, t = {engine.time:.4f} s, "
+                                f"{rate:.0f} steps/s, rise {self.obs['capillary_rise'] * 1e3:.2f} mm")
             bar.update(1)
         bar.close()
-    except DomainError as err:
-        err = (f"{err}. The domain reaches z = {geo.top:.4g} m (silo.bottom + silo.height) and the tube's top "
-               f"z = {geo.tube_z_hi:.4g} m at rest (tube.bottom + tube.length): raise silo.height, and "
-               f"tube.length if the column reached the tube's top")
-        write_status(run_dir, "failed", device=device, reason=err)
-        print(f"error: run failed: {err}", file=sys.stderr)
-        return 1
-    except (ContactOverflowError, FillError) as err:
-        write_status(run_dir, "failed", device=device, reason=str(err))
-        print(f"error: run failed: {err}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        write_status(run_dir, "failed", device=device, reason="interrupted; continue with --resume")
-        return 1
-    except Exception as err:  # anything else: keep the outputs, say why, keep the traceback
-        import traceback
 
-        (run_dir / "traceback.txt").write_text(traceback.format_exc())
-        reason = f"{type(err).__name__}: {err} (traceback in {run_dir / 'traceback.txt'}; continue with --resume)"
-        write_status(run_dir, "failed", device=device, reason=reason)
-        print(f"error: run failed: {reason}", file=sys.stderr)
-        return 1
-    write_status(run_dir, "complete", device=device, steps=engine.steps, simulated_time=engine.time,
-                 regime=spec.regime())
-    return 0
+    def finish(self) -> None:
+        from .rundir import write_status
+
+        write_status(self.run_dir, "complete", device=self.device, steps=self.engine.steps,
+                     simulated_time=self.engine.time, regime=self.spec.regime())
 
 
 if __name__ == "__main__":

@@ -78,6 +78,23 @@ class Friction(_Strict):
     particle_wall: ContactFriction
 
 
+class Contact(_Strict):
+    """The contact law's sub-models (taichi_dem/contact_models.py, docs/MODEL.md §2); the
+    defaults are the paper's model."""
+
+    normal: Literal["hertz"] = Field(default="hertz", description="elastic normal force: Hertz")
+    damping: Literal["viscoelastic"] = Field(default="viscoelastic", description="normal damping: viscoelastic (Eq. 3)")
+    tangential: Literal["history"] = Field(
+        default="history", description="tangential force: Cundall-Strack spring with history, dashpot and Coulomb cap")
+    rolling: Literal["constant_torque", "spring_dashpot"] = Field(
+        default="constant_torque",
+        description="rolling resistance: constant directional torque (model A) or elastic-plastic spring-dashpot (model C)")
+    rolling_stiffness: float = Field(
+        default=2.25, gt=0, description="spring_dashpot: k_r = rolling_stiffness k_n (mu_r R_eff)^2 [-]")
+    rolling_damping: float = Field(
+        default=0.0, ge=0, description="spring_dashpot: damping ratio eta_r of the rolling dashpot [-] (0: none)")
+
+
 class Numerics(_Strict):
     """Time step, neighbour search and backend settings."""
 
@@ -201,6 +218,7 @@ class RunSpec(_Strict):
     particles: Particles
     material: Material
     friction: Friction
+    contact: Contact = Contact()
     numerics: Numerics = Numerics()
     gravity: float = Field(default=9.81, ge=0, description="gravitational acceleration along -z [m/s^2]")
     silo: Silo | None = None

@@ -1,23 +1,49 @@
-"""Particle state in Taichi fields (positions float64; PHYSICS.md §1 quantities).
+"""Particle state in Taichi fields (positions float64; docs/MODEL.md §1 quantities).
+
+``PARTICLE_FIELDS`` is the one declared record of per-particle quantities: the fields are
+made from it, and ``get``/``set`` (hence checkpoints), the memory reordering (reorder.py)
+and the memory accounting (``Engine.field_bytes``) all iterate over it, so adding a
+per-particle quantity is one line here.
 
 The fields hold the particles in memory order, which the engine changes at every neighbour
 rebuild (reorder.py); ``ids[k]`` is the particle in memory slot k and ``where[p]`` the slot
 of particle p. ``get`` and ``set`` take and give arrays in particle-id order.
 """
 
+from dataclasses import dataclass
 
 import numpy as np
 import taichi as ti
 
-from .contact_law import vec3
+
+@dataclass(frozen=True)
+class ParticleField:
+    """One per-particle quantity: ``width`` components (1: a scalar) of float64, in ``units``."""
+
+    name: str
+    width: int
+    units: str
+    long_name: str
+
+
+PARTICLE_FIELDS = (
+    ParticleField("x", 3, "m", "position"),
+    ParticleField("v", 3, "m s-1", "velocity"),
+    ParticleField("w", 3, "rad s-1", "angular velocity"),
+    ParticleField("f", 3, "N", "force"),
+    ParticleField("t", 3, "N m", "torque"),
+    ParticleField("radius", 1, "m", "radius"),
+    ParticleField("mass", 1, "kg", "mass"),
+    ParticleField("inertia", 1, "kg m2", "moment of inertia, 2/5 m R^2"),
+)
 
 
 @ti.data_oriented
 class ParticleState:
-    """Positions, velocities, angular velocities, forces, torques, radii, masses, inertias."""
+    """The fields of ``PARTICLE_FIELDS``, plus the memory order (``ids``, ``where``)."""
 
-    VECTORS = ("x", "v", "w", "f", "t")
-    SCALARS = ("radius", "mass", "inertia")
+    FIELDS = PARTICLE_FIELDS
+    NAMES = tuple(f.name for f in PARTICLE_FIELDS)
 
     # below this many particles, loops run on one thread: a parallel launch costs more
     SERIAL_BELOW = 256
@@ -25,17 +51,15 @@ class ParticleState:
     def __init__(self, n: int):
         self.n = n
         self.serial = n < self.SERIAL_BELOW
-        self.x = ti.Vector.field(3, ti.f64, n)  # position [m]
-        self.v = ti.Vector.field(3, ti.f64, n)  # velocity [m/s]
-        self.w = ti.Vector.field(3, ti.f64, n)  # angular velocity [rad/s]
-        self.f = ti.Vector.field(3, ti.f64, n)  # force [N]
-        self.t = ti.Vector.field(3, ti.f64, n)  # torque [N m]
-        self.radius = ti.field(ti.f64, n)  # [m]
-        self.mass = ti.field(ti.f64, n)  # [kg]
-        self.inertia = ti.field(ti.f64, n)  # 2/5 m R^2 [kg m^2]
+        for f in self.FIELDS:
+            setattr(self, f.name, ti.field(ti.f64, n) if f.width == 1 else ti.Vector.field(f.width, ti.f64, n))
         self.ids = ti.field(ti.i32, n)  # particle id in each memory slot
         self.where = ti.field(ti.i32, n)  # memory slot of each particle id
         self.reset_order()
+
+    def fields(self):
+        """(declaration, Taichi field) of every per-particle quantity."""
+        return [(f, getattr(self, f.name)) for f in self.FIELDS]
 
     def reset_order(self, ids: np.ndarray | None = None) -> None:
         """Particle ``ids[k]`` in memory slot k (default: slot k holds particle k)."""
@@ -49,13 +73,13 @@ class ParticleState:
     def set(self, **arrays: np.ndarray) -> None:
         """Load arrays given in particle-id order."""
         for name, arr in arrays.items():
-            if name not in self.VECTORS + self.SCALARS:
+            if name not in self.NAMES:
                 raise KeyError(name)
             getattr(self, name).from_numpy(np.ascontiguousarray(np.asarray(arr, dtype=np.float64)[self.order]))
 
     def get(self) -> dict[str, np.ndarray]:
         """Every array in particle-id order."""
-        return {name: self.to_ids(getattr(self, name).to_numpy()) for name in self.VECTORS + self.SCALARS}
+        return {name: self.to_ids(getattr(self, name).to_numpy()) for name in self.NAMES}
 
     def to_ids(self, per_slot: np.ndarray) -> np.ndarray:
         """A per-particle array read in memory order, put into particle-id order."""
@@ -66,6 +90,3 @@ class ParticleState:
     def sync_order(self) -> None:
         """Refresh the host copy of the memory order (after the device reordered)."""
         self.order = self.ids.to_numpy()
-
-
-__all__ = ["ParticleState", "vec3"]

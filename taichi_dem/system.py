@@ -8,6 +8,7 @@ particle-wall coefficients.
 """
 
 from .constants import Constants, derive
+from .contact_law import ContactLaw
 from .drive import Drive
 from .engine import Engine
 from .geometry import Geometry
@@ -37,10 +38,21 @@ def build_engine(spec: RunSpec, n: int | None = None, vibrating: bool = True,
     geo = Geometry.of(spec)
     d = spec.particles.diameter
     return Engine(consts, n or spec.particles.count, geo.domain(d), walls(spec, consts, geo, vibrating),
-                  skin=spec.numerics.skin_fraction * d, capacity=spec.numerics.contact_capacity)
+                  skin=spec.numerics.skin_fraction * d, capacity=spec.numerics.contact_capacity,
+                  law=ContactLaw.of(spec))
 
 
 def set_vibration(engine: Engine, spec: RunSpec, consts: Constants, on: bool) -> None:
     """Switch the tube's motion (and the silo's friction control) for the run proper."""
     for k, wall in enumerate(walls(spec, consts, Geometry.of(spec), on)):
         engine.set_wall(k, wall)
+
+
+def wall_outlines(spec: RunSpec) -> list[dict]:
+    """The walls of the vibrated system as their classes draw themselves in the plane y = 0
+    (walls.py ``outline``; z None: open to the figure's edge): for figures and exports, written
+    to the run directory as walls.json. ``moves`` marks the walls the drive moves (the tube)."""
+    consts, geo = derive(spec), Geometry.of(spec)
+    return [{"kind": type(w).__name__, "moves": isinstance(getattr(w, "drive", None), Drive)
+             and w.drive.peak_speed > 0.0, "outline": w.outline(geo.lateral_reach)}
+            for w in walls(spec, consts, geo, vibrating=True)]

@@ -2,13 +2,17 @@
 
 A wall is a row of the ``Wall`` struct field; ``wall_contact`` gives, for one particle and
 one wall, the overlap, the unit normal from the particle towards the wall's closest point
-and the wall's velocity there. Kinds:
+and the wall's velocity there. Each kind is one class that brings everything of it: its
+parameters (the dataclass, ``as_struct`` for the device), its contact function
+(``contact``, a ``ti.func``) and its outline for figures and exports (``outline``). The
+classes are registered in ``WALL_KINDS``; an engine refuses a wall of any other kind, so no
+kind can fall through to another's code. Kinds:
 
 - PLANE: the boundary of the half-space through ``point`` with inward ``normal``;
 - CYLINDER: the inside of a cylinder of ``radius`` whose axis is parallel to z through
   ``point`` (the silo's side wall);
 - ANNULUS: a solid tube, axis parallel to z through ``point``, radii r_in..r_out, from
-  z_lo to z_hi (PHYSICS.md §5): the closest point of the rectangle [r_in, r_out] x
+  z_lo to z_hi (docs/MODEL.md §5): the closest point of the rectangle [r_in, r_out] x
   [z_lo, z_hi] in the particle's (r, z) half-plane gives the inner face, the outer face,
   the lower and upper rims and their edges with one formula.
 
@@ -18,11 +22,12 @@ amp = a_sin, amp_cos = a_cos, omega, t_ramp); its velocity enters the contact la
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import taichi as ti
 
-from .contact_law import vec3
 from .drive import Drive
+from .types import vec3
 
 PLANE, CYLINDER, ANNULUS = 0, 1, 2
 
@@ -59,11 +64,27 @@ class PlaneWall:
     mu_r: float
     velocity: tuple = (0.0, 0.0, 0.0)
 
+    kind: ClassVar[int] = PLANE
+
     def as_struct(self) -> dict:
         nx, ny, nz = self.normal
         norm = math.sqrt(nx * nx + ny * ny + nz * nz)
         return {**_ZERO, "kind": PLANE, "point": self.point, "normal": (nx / norm, ny / norm, nz / norm),
                 "velocity": self.velocity, "mu_s": self.mu_s, "mu_r": self.mu_r}
+
+    def outline(self, reach: float) -> list:
+        """Polylines [(x, z), ...] of the wall in the plane y = 0, ``reach`` either side of
+        the axis (figures and exports); a plane not crossing that window gives none."""
+        (px, _, pz), (nx, _, nz) = self.point, self.as_struct()["normal"]
+        if abs(nz) > 1e-12:  # z = pz - nx (x - px) / nz
+            return [[(x, pz - nx * (x - px) / nz) for x in (-reach, reach)]]
+        return [[(px, None), (px, None)]] if abs(nx) > 1e-12 else []
+
+    @staticmethod
+    @ti.func
+    def contact(wall: ti.template(), x: vec3, radius: ti.f64, dz: ti.f64):
+        dist = (x - wall.point).dot(wall.normal) - dz * wall.normal[2]
+        return radius - dist, -wall.normal
 
 
 @dataclass
@@ -75,9 +96,33 @@ class CylinderWall:
     mu_s: float
     mu_r: float
 
+    kind: ClassVar[int] = CYLINDER
+
     def as_struct(self) -> dict:
         return {**_ZERO, "kind": CYLINDER, "point": (self.center[0], self.center[1], 0.0),
                 "radius": self.radius, "mu_s": self.mu_s, "mu_r": self.mu_r}
+
+    def outline(self, reach: float) -> list:
+        """Its two generatrices in the plane y = 0 (z open: None, drawn to the figure's edge)."""
+        return [[(self.center[0] + s * self.radius, None), (self.center[0] + s * self.radius, None)]
+                for s in (-1, 1)]
+
+    @staticmethod
+    @ti.func
+    def contact(wall: ti.template(), x: vec3, radius: ti.f64, dz: ti.f64):
+        rel = vec3(x[0] - wall.point[0], x[1] - wall.point[1], 0.0)
+        r2 = rel.norm_sqr()
+        delta = -1.0
+        en = vec3(0.0, 0.0, 1.0)
+        reach = wall.radius - radius  # contact where r > reach
+        if reach < 0.0 or r2 > reach * reach:
+            r = ti.sqrt(r2)
+            er = vec3(1.0, 0.0, 0.0)
+            if r > 0.0:
+                er = rel / r
+            delta = radius - (wall.radius - r)
+            en = er
+        return delta, en
 
 
 @dataclass
@@ -94,12 +139,56 @@ class AnnulusWall:
     mu_r: float
     drive: Drive = Drive()
 
+    kind: ClassVar[int] = ANNULUS
+
     def as_struct(self) -> dict:
         dr = self.drive
         return {**_ZERO, "kind": ANNULUS, "point": (self.center[0], self.center[1], 0.0),
                 "r_in": self.r_in, "r_out": self.r_out, "z_lo": self.z_lo, "z_hi": self.z_hi,
                 "amp": dr.a_sin, "amp_cos": dr.a_cos, "omega": dr.omega, "t_ramp": dr.t_ramp,
                 "mu_s": self.mu_s, "mu_r": self.mu_r}
+
+    def outline(self, reach: float) -> list:
+        """The tube's two walls in the plane y = 0 as closed rectangles, at rest."""
+        c = self.center[0]
+        return [[(c + s * a, z) for a, z in ((self.r_in, self.z_lo), (self.r_out, self.z_lo),
+                                             (self.r_out, self.z_hi), (self.r_in, self.z_hi),
+                                             (self.r_in, self.z_lo))] for s in (-1, 1)]
+
+    @staticmethod
+    @ti.func
+    def contact(wall: ti.template(), x: vec3, radius: ti.f64, dz: ti.f64):
+        """Contact only within ``radius`` of the (r, z) rectangle, told apart on squared
+        distances without square roots."""
+        rel = vec3(x[0] - wall.point[0], x[1] - wall.point[1], 0.0)
+        r2 = rel.norm_sqr()
+        z = x[2] - dz  # the annulus's frame
+        delta = -1.0
+        en = vec3(0.0, 0.0, 1.0)
+        inner = wall.r_in - radius
+        outer = wall.r_out + radius
+        if z > wall.z_lo - radius and z < wall.z_hi + radius and r2 < outer * outer \
+                and (inner < 0.0 or r2 > inner * inner):
+            r = ti.sqrt(r2)
+            er = vec3(1.0, 0.0, 0.0)
+            if r > 0.0:
+                er = rel / r
+            delta, en = _annulus_contact(wall, r, er, z, radius)
+        return delta, en
+
+
+# The registry of wall kinds: kind code -> class (its parameters, its contact function and
+# its outline). A wall of a kind not listed here is refused when an engine is built.
+WALL_KINDS = {cls.kind: cls for cls in (PlaneWall, CylinderWall, AnnulusWall)}
+
+
+def check_kind(wall) -> int:
+    """The kind code of ``wall``, raising ValueError if no wall class is registered for it."""
+    kind = getattr(wall, "kind", None)
+    if kind not in WALL_KINDS or not isinstance(wall, WALL_KINDS[kind]):
+        raise ValueError(f"{type(wall).__name__}: not a registered wall kind "
+                         f"(taichi_dem.walls.WALL_KINDS: {', '.join(c.__name__ for c in WALL_KINDS.values())})")
+    return kind
 
 
 @ti.func
@@ -119,38 +208,9 @@ def wall_motion(wall: ti.template(), t: ti.f64):
 @ti.func
 def wall_contact(wall: ti.template(), kind: ti.template(), x: vec3, radius: ti.f64, dz: ti.f64, vel: vec3):
     """(overlap, en from the particle to the wall, wall velocity) for one wall of ``kind``
-    (compile-time) displaced by ``dz`` along z and moving with ``vel`` (from ``wall_motion``).
-    en is meaningful only where the overlap is positive; a particle clearly away from a
-    curved wall is told apart on squared distances, without square roots."""
-    delta = -1.0
-    en = vec3(0.0, 0.0, 1.0)
-    if ti.static(kind == PLANE):
-        dist = (x - wall.point).dot(wall.normal) - dz * wall.normal[2]
-        delta = radius - dist
-        en = -wall.normal
-    else:
-        rel = vec3(x[0] - wall.point[0], x[1] - wall.point[1], 0.0)
-        r2 = rel.norm_sqr()
-        z = x[2] - dz  # the annulus's frame (unused by the cylinder)
-        near = True
-        if ti.static(kind == CYLINDER):
-            reach = wall.radius - radius  # contact where r > reach
-            near = reach < 0.0 or r2 > reach * reach
-        else:  # ANNULUS: contact only within radius of the (r, z) rectangle
-            inner = wall.r_in - radius
-            outer = wall.r_out + radius
-            near = z > wall.z_lo - radius and z < wall.z_hi + radius and r2 < outer * outer \
-                and (inner < 0.0 or r2 > inner * inner)
-        if near:
-            r = ti.sqrt(r2)
-            er = vec3(1.0, 0.0, 0.0)
-            if r > 0.0:
-                er = rel / r
-            if ti.static(kind == CYLINDER):
-                delta = radius - (wall.radius - r)
-                en = er
-            else:
-                delta, en = _annulus_contact(wall, r, er, z, radius)
+    (compile-time, a key of WALL_KINDS) displaced by ``dz`` along z and moving with ``vel``
+    (from ``wall_motion``). en is meaningful only where the overlap is positive."""
+    delta, en = WALL_KINDS[kind].contact(wall, x, radius, dz)
     return delta, en, vel
 
 

@@ -70,10 +70,18 @@ def test_acceleration_phases_recover_known_values():
     t = np.arange(0, 6 * T, T / 2000)
     vz = sawtooth_velocity(t)
     ds = xr.Dataset({"vz": (("time", "tracer"), vz[:, None]), "z": (("time", "tracer"), np.zeros((t.size, 1))),
-                     "tracer_z0": ("tracer", [0.0])}, coords={"time": t, "tracer": [0]})
+                     "tracer_z0": ("tracer", [0.0])}, coords={"time": t, "tracer": [0]},
+                    attrs={"gravity_m_s2": 9.81})
     acc = an.acceleration_phases(an.tracer_kinematics(ds).acceleration)
     assert float(acc.down.sel(tracer=0)) == pytest.approx(1.0, rel=0.02)
     assert float(acc.up.sel(tracer=0)) == pytest.approx(7.0, rel=0.05)
+    # in units of the run's g, not of a number typed in: the same motion under Mars's g
+    mars = an.acceleration_phases(an.tracer_kinematics(ds.assign_attrs(gravity_m_s2=3.71)).acceleration)
+    assert float(mars.down.sel(tracer=0)) == pytest.approx(9.81 / 3.71, rel=0.02)
+    bare = ds.copy()
+    bare.attrs = {}
+    with pytest.raises(ValueError, match="gravity_m_s2"):
+        an.acceleration_phases(an.tracer_kinematics(bare).acceleration)
 
 
 def test_phase_lag_of_a_delayed_sine():

@@ -154,3 +154,39 @@ def test_periodic_pair_crosses_the_boundary_like_an_interior_pair():
     assert y_a < 0 < y_b  # the first pair crossed the boundary (wrapped), the second did not
     assert ta == tb and ta[0]  # the contact exists and lives equally long in both
     np.testing.assert_allclose(a, b, rtol=1e-8, atol=1e-12)
+
+
+def test_a_wall_of_an_unregistered_kind_is_refused_when_the_engine_is_built(paper_spec):
+    """No kind falls through to another kind's code: an engine refuses a wall class that is
+    not in WALL_KINDS, and one whose kind code names another class."""
+    from dataclasses import dataclass
+
+    from taichi_dem.walls import WALL_KINDS
+
+    c = derive(paper_spec)
+
+    @dataclass
+    class SphereWall(PlaneWall):  # a new shape, not registered
+        kind = 99
+
+    box = ((-0.01, -0.01, -0.01), (0.01, 0.01, 0.01))
+    with pytest.raises(ValueError, match="not a registered wall kind"):
+        Engine(c, 1, box, [SphereWall((0, 0, 0), (0, 0, 1), 0.5, 0.1)], skin=1e-4)
+
+    @dataclass
+    class Impostor(PlaneWall):  # claims the cylinder's code with the plane's function
+        kind = CylinderWall.kind
+
+    with pytest.raises(ValueError, match="not a registered wall kind"):
+        Engine(c, 1, box, [Impostor((0, 0, 0), (0, 0, 1), 0.5, 0.1)], skin=1e-4)
+    assert set(WALL_KINDS) == {PlaneWall.kind, CylinderWall.kind, AnnulusWall.kind}
+
+
+def test_every_wall_kind_brings_contact_and_outline():
+    from taichi_dem.walls import WALL_KINDS
+
+    for cls in WALL_KINDS.values():
+        assert callable(cls.contact) and callable(cls.outline) and callable(cls.as_struct)
+    tube = AnnulusWall((0.0, 0.0), R_IN, R_OUT, Z_LO, Z_HI, 0.5, 0.1)
+    rects = tube.outline(0.01)
+    assert len(rects) == 2 and {round(abs(x), 9) for x, _ in rects[1]} == {round(R_IN, 9), round(R_OUT, 9)}
