@@ -4,13 +4,14 @@ phase lags, profile extremes), plus a comparison figure when several runs are gi
 Default output: ``RUN_DIR/report`` (one run) or ``report/`` (several). A sweep directory
 (with ``sweep.json``) gives the final rise against each sweep axis instead."""
 
-import argparse
 import json
 import math
 import sys
 from pathlib import Path
 
 import numpy as np
+
+from taichi_dem.cli import make_parser
 
 from .figures import fig_column_height, fig_comparison, fig_profiles, fig_snapshot, fig_tracers
 from .heights import steady_state
@@ -138,9 +139,21 @@ def report_sweep(sweep_dir: Path, out: Path) -> int:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m analysis.report", description=__doc__.split("\n\n")[0])
-    p.add_argument("runs", nargs="+", type=Path)
-    p.add_argument("--out", type=Path)
+    p = make_parser(
+        "analysis.report", "report",
+        "Every figure as PNG (fig1_snapshot, fig2_column_height, fig3_tracers, fig4_profiles)\n"
+        "and a summary.json per run (steady rise, stage intervals, tracer accelerations,\n"
+        "amplitudes and phase lags, profile extremes), plus comparison_rise.png when several\n"
+        "runs are given. A sweep directory (with sweep.json) gives the final rise against\n"
+        "each sweep axis instead (sweep_<axis>.png, sweep_summary.json).",
+        examples=[("runs/quick_baseline", "figures and summary.json into runs/quick_baseline/report"),
+                  ("runs/quick_baseline runs/quick_frictionless_silo --out report",
+                   "both runs, each in report/<label>, and comparison_rise.png"),
+                  ("runs/sweeps/tube_diameter_quick", "the final rise against each axis of a sweep")],
+        exit_codes=[(0, "the report was written"), (2, "bad input: a directory that holds no run")])
+    p.add_argument("runs", nargs="+", type=Path, help="run directories (or one sweep directory)")
+    p.add_argument("--out", type=Path,
+                   help="output directory (default RUN_DIR/report for one run, report/ for several)")
     args = p.parse_args(argv)
     if len(args.runs) == 1 and (args.runs[0] / "sweep.json").exists():
         return report_sweep(args.runs[0], args.out or args.runs[0] / "report")

@@ -6,7 +6,6 @@ Exit codes: 0 complete, 1 the run failed (status.json says why; outputs are kept
 2 bad input.
 """
 
-import argparse
 import json
 import math
 import shutil
@@ -16,12 +15,27 @@ from pathlib import Path
 
 import numpy as np
 
-from .cli import add_spec_arguments, fail, load_or_exit, stdout_to_stderr
+from .cli import add_spec_arguments, fail, load_or_exit, make_parser, stdout_to_stderr
 from .spec import SpecError
 
 
 def parse(argv):
-    p = argparse.ArgumentParser(prog="python -m taichi_dem.run", description=__doc__.split("\n\n")[0])
+    p = make_parser(
+        "taichi_dem.run", "run",
+        "The vibrated-tube run: build the initial bed (or reuse the cached packing), vibrate\n"
+        "the tube for vibration.periods periods, and write NetCDF outputs, checkpoints and\n"
+        "status.json into the run directory. A progress bar on stderr shows samples,\n"
+        "period, simulated time, steps/s, the current rise and the ETA.",
+        examples=[
+            ("registry/quick/quick_baseline.json", "the reduced baseline (3 periods) into runs/quick_baseline"),
+            ("registry/quick/quick_baseline.json --resume", "continue an interrupted run from its last checkpoint"),
+            ("registry/deep/baseline.json --out runs/deep --threads 2 --set vibration.periods=5",
+             "the deep case for 5 periods on 2 threads"),
+        ],
+        exit_codes=[(0, "the run is complete"),
+                    (1, "the run failed or was interrupted (NaN, a particle leaving the domain, contact-slot "
+                        "overflow, a bed that does not settle; status.json says why, the outputs are kept)"),
+                    (2, "bad input: the spec, a --set override, or the run directory (nothing was written)")])
     add_spec_arguments(p)
     p.add_argument("--out", type=Path, help="run directory (default runs/<spec name>)")
     p.add_argument("--arch", choices=("cpu", "gpu", "auto"), help="backend (default: numerics.arch)")
@@ -29,7 +43,7 @@ def parse(argv):
     p.add_argument("--force", action="store_true", help="overwrite an existing run directory")
     p.add_argument("--cache", type=Path, help="filling cache (default $TAICHI_DEM_CACHE or ~/.cache/taichi_dem)")
     p.add_argument("--threads", type=int, help="CPU threads (default: numerics.cpu_threads, else all cores)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     return p.parse_args(argv)
 
 

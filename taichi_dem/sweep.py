@@ -10,14 +10,12 @@ resumed, a failed one is reported with its reason without stopping the others.
 ``OUT/sweep.json`` lists every run with its axis values and state.
 """
 
-import argparse
 import json
-import subprocess
 import sys
 import time
 from pathlib import Path
 
-from .cli import fail
+from .cli import fail, make_parser
 from .spec import SpecError
 from .sweep_spec import load_sweep_spec
 
@@ -52,14 +50,30 @@ def execute_run(spec_json: str, run_dir: str, threads: int, cache: str | None) -
 
 
 def parse(argv):
-    p = argparse.ArgumentParser(prog="python -m taichi_dem.sweep", description=__doc__.split("\n\n")[0])
+    p = make_parser(
+        "taichi_dem.sweep", "sweep",
+        "Expand a sweep file (a base entry, common overrides and axes) into runs, validate\n"
+        "every run before anything starts, and run each as `run` on a dask.distributed\n"
+        "worker in OUT/<run id>. A complete run is skipped, an interrupted one resumed from\n"
+        "its checkpoint, a failed one reported without stopping the others; OUT/sweep.json\n"
+        "lists every run. Needs the extra: pip install \"taichi_dem[sweep]\".",
+        examples=[
+            ("registry/sweeps/tube_diameter_quick.json --workers 2",
+             "a LocalCluster of 2 workers, one thread per run, into runs/sweeps/tube_diameter_quick"),
+            ("registry/sweeps/my_sweep.json --scheduler tcp://10.0.0.5:8786 --out /scratch/me/sweep",
+             "the runs on a running Dask cluster (e.g. dask-jobqueue on SLURM)"),
+        ],
+        exit_codes=[(0, "every run complete"),
+                    (1, "at least one run failed (OUT/sweep.json gives the reason of each)"),
+                    (2, "bad input (the sweep file or an expanded run; nothing ran) or dask.distributed "
+                        "not installed")])
     p.add_argument("sweep", help="sweep spec (see registry/sweeps/)")
     p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a LocalCluster)")
     p.add_argument("--workers", type=int, help="LocalCluster workers (default: one per core)")
     p.add_argument("--threads", type=int, default=1, help="CPU threads per run (default 1)")
     p.add_argument("--out", type=Path, help="sweep directory (default runs/sweeps/<name>)")
     p.add_argument("--cache", help="filling cache shared by the runs")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
     return p.parse_args(argv)
 
 
@@ -88,10 +102,12 @@ def main(argv=None) -> int:
         sweep, runs = load_sweep_spec(args.sweep)
     except SpecError as err:
         fail(str(err))
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        fail('sweeps need dask.distributed, an optional dependency: pip install "taichi_dem[sweep]"')
     out = args.out or Path("runs") / "sweeps" / sweep.name
     out.mkdir(parents=True, exist_ok=True)
-    from dask.distributed import Client, LocalCluster, as_completed
-
     if args.scheduler:
         client = Client(args.scheduler)
     else:
@@ -121,7 +137,8 @@ def main(argv=None) -> int:
         msg = f"[{len(results)}/{len(runs)}] {r.run_id} ({point}): {res['action']}, {res['state']}"
         log(msg + (f": {res['reason']}" if res.get("reason") else ""))
         if pending and not args.quiet and time.time() - last > 5:
-            log("  running: " + "; ".join(f"{futures[f].run_id} {run_progress(out, futures[f].run_id)}" for f in pending))
+            log("  running: " + "; ".join(f"{futures[f].run_id} {run_progress(out, futures[f].run_id)}"
+                                          for f in pending))
             last = time.time()
     client.close()
     failed = [k for k, v in results.items() if v["state"] != "complete"]

@@ -1,0 +1,7 @@
+"""``python -m taichi_dem COMMAND [ARGS]``: the same as the ``taichi-dem`` console script."""
+
+import sys
+
+from .main import main
+
+sys.exit(main())
