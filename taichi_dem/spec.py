@@ -34,6 +34,7 @@ def max_profile_bins(geo: Geometry, d: float) -> int:
     return max(1, int((geo.tube_r_in - 0.5 * d) // d))
 
 Positive = Field(gt=0)
+SCHEMA_KEY = "$schema"  # an entry's top level may name its JSON Schema (for editors); not part of the spec
 
 
 class _Strict(BaseModel):
@@ -209,6 +210,16 @@ class RunSpec(_Strict):
     controls: Controls = Controls()
     filling: Filling = Filling()
     output: Output = Output()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _drop_schema_key(cls, data):
+        """Ignore a top-level "$schema": it names the file's schema, it is not a field (nor in the hash)."""
+        if isinstance(data, dict) and SCHEMA_KEY in data:
+            if not isinstance(data[SCHEMA_KEY], str):
+                raise ValueError(f"{SCHEMA_KEY}: must be a string (the path or URL of the JSON Schema)")
+            data = {k: v for k, v in data.items() if k != SCHEMA_KEY}
+        return data
 
     @model_validator(mode="after")
     def _geometry_fits(self):
