@@ -1,8 +1,6 @@
 """The analysis CLI and every notebook, executed against a small run made once per session."""
 
 import json
-import os
-from pathlib import Path
 
 import nbformat
 import pytest
@@ -48,5 +46,7 @@ def test_notebook_executes(path, analysis_run, monkeypatch):
     monkeypatch.setenv("TAICHI_DEM_RUN", str(analysis_run))
     nb = nbformat.read(path, as_version=4)
     NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}).execute()
-    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.output_type == "error"]
-    assert not errors
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
+    assert not [o for o in outputs if o.output_type == "error"]
+    # the figures show inline (analysis.figures selects Agg on import; the notebooks switch back)
+    assert any("image/png" in o.get("data", {}) for o in outputs), "no inline figure"
