@@ -101,9 +101,10 @@ def main(argv=None):
 
     from taichi_dem import backend
     backend.init("cpu")
+    from throughput import bed_positions, build_bed
+
     from taichi_dem.constants import derive
     from taichi_dem.spec import load_spec
-    from throughput import bed_positions, build_bed
 
     spec = load_spec(ROOT / "registry" / "paper_baseline.json")
     consts = derive(spec)
@@ -123,7 +124,7 @@ def main(argv=None):
             rows.append((lig, ours, atoms))
             print(f"pair {k + 1}: LIGGGHTS {lig / 1e6:.2f} M particle-steps/s ({atoms} atoms left), "
                   f"taichi_dem {ours / 1e6:.2f} M, ratio {ours / lig:.2f}", file=sys.stderr)
-    ratios = [o / l for l, o, _ in rows]
+    ratios = [o / lig for lig, o, _ in rows]
     out = {"n": args.n, "steps": args.steps, "liggghts_ranks": args.ranks,
            "liggghts_particle_steps_per_s": statistics.median(r[0] for r in rows),
            "taichi_dem_particle_steps_per_s": statistics.median(r[1] for r in rows),

@@ -71,7 +71,8 @@ def main(argv=None):
     steps_per_period = 1.0 / spec.vibration.frequency / c.dt
     run_steps = spec.vibration.periods * steps_per_period
     run_s = run_steps / rate + spec.vibration.periods * spec.output.samples_per_period * sample_ms / 1e3
-    print(json.dumps({"backend": used, "restitution_worst_rel_error": float(worst), "restitution_ok": bool(worst < 5e-3),
+    print(json.dumps({"backend": used, "restitution_worst_rel_error": float(worst),
+                      "restitution_ok": bool(worst < 5e-3),
                       "particles": n, "steps_per_s": rate, "particle_steps_per_s": rate * n,
                       "rebuilds_in_timed_steps": rebuilds, "rebuild_ms": rebuild_ms, "sample_ms": sample_ms,
                       "paper_run_minutes": run_s / 60}))

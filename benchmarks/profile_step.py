@@ -25,9 +25,10 @@ def main(argv=None):
     from taichi_dem import backend
     backend.init("cpu")
 
+    from throughput import build_bed, kernel_ms
+
     from taichi_dem.constants import derive
     from taichi_dem.spec import load_spec
-    from throughput import build_bed, kernel_ms
 
     spec = load_spec(ROOT / "registry" / "paper_baseline.json")
     c = derive(spec)

@@ -28,9 +28,10 @@ def one(n, steps, bed):
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from taichi_dem import backend
     backend.init("cpu")
+    from throughput import BOX_SIDE_D, build_bed, contacts_per_particle
+
     from taichi_dem.constants import derive
     from taichi_dem.spec import load_spec
-    from throughput import BOX_SIDE_D, build_bed, contacts_per_particle
 
     spec = load_spec(ROOT / "registry" / "paper_baseline.json")
     consts = derive(spec)
@@ -47,7 +48,8 @@ def one(n, steps, bed):
     return {"n": n, "particle_steps_per_s": rate, "ns_per_particle_step": 1e9 / rate,
             "field_bytes_per_particle": sum(fields.values()) / n,
             "field_bytes_by_owner_per_particle": {k: v / n for k, v in fields.items()},
-            "peak_rss_bytes_per_particle": peak / n, "neighbours_per_particle": float(eng.nlist.count.to_numpy().mean()),
+            "peak_rss_bytes_per_particle": peak / n,
+            "neighbours_per_particle": float(eng.nlist.count.to_numpy().mean()),
             "contacts_per_particle": contacts_per_particle(eng), "bed": bed, "box_side_d": side_d,
             "rebuilds": rebuilds, "slab_axis": "xyz"[eng.nlist.axes[2]], "slabs": eng.nlist.n_slabs}
 

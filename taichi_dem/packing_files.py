@@ -38,7 +38,8 @@ def read_packing(path, fmt: str = "auto", snapshot: int = -1) -> tuple[np.ndarra
         fmt = _SUFFIX.get(path.suffix.lower())
         if fmt is None:
             if not _ATOMS.search(_text(path)):
-                raise PackingError(path, f"cannot tell the format from the suffix or the text; give fmt as one of {FORMATS}")
+                raise PackingError(path, "cannot tell the format from the suffix or the text; "
+                                         f"give fmt as one of {FORMATS}")
             fmt = "lammps"
     if fmt not in FORMATS:
         raise PackingError(path, f"unknown format {fmt!r}; expected 'auto' or one of {FORMATS}")
@@ -213,10 +214,12 @@ def validate_packing(x, radius, geo, diameter, count, max_overlap=0.05, source="
     _check(source, z + r - geo.top, z + r, "z + r", f"reach above the silo top (z + r <= {geo.top:.6g} m required)")
     if geo.periodic:
         m, h = np.abs(x[:, :2]).max(axis=1), geo.half_width
-        _check(source, m - (h + 1e-12), m, "max(|x|, |y|)", f"lie outside the periodic cell (|x|, |y| <= {h:.6g} m required)")
+        _check(source, m - (h + 1e-12), m, "max(|x|, |y|)",
+               f"lie outside the periodic cell (|x|, |y| <= {h:.6g} m required)")
     else:
         reach, lim = rho + r, geo.silo_radius + tol
-        _check(source, reach - lim, reach, "hypot(x, y) + r", f"reach outside the silo wall (hypot(x, y) + r <= {lim:.6g} m required)")
+        _check(source, reach - lim, reach, "hypot(x, y) + r",
+               f"reach outside the silo wall (hypot(x, y) + r <= {lim:.6g} m required)")
     sd = geo.tube_wall_distance(x)  # < 0 inside the wall
     _check(source, (r - tol) - sd, sd, "signed distance from the centre to the wall",
            f"lie inside the tube wall (r in [{geo.tube_r_in:.6g}, {geo.tube_r_out:.6g}] m, z in "

@@ -54,7 +54,8 @@ def test_spectral_power_of_pure_tones():
     # |amplitude/2|^2 = 0.25, less the part of the sine that the linear detrend takes away
     assert an.spectral_power(t, np.sin(2 * np.pi * t / T), 1 / T) == pytest.approx(0.25, rel=0.1)
     assert an.spectral_power(t, np.sin(2 * np.pi * t / T), 0.5 / T) < 1e-2 * 0.25
-    assert an.spectral_power(t, np.sin(np.pi * t / T), 0.5 / T) > 10 * an.spectral_power(t, np.sin(np.pi * t / T), 1 / T)
+    doubled = np.sin(np.pi * t / T)
+    assert an.spectral_power(t, doubled, 0.5 / T) > 10 * an.spectral_power(t, doubled, 1 / T)
 
 
 def sawtooth_velocity(t, down=1.0, up=7.0, g=9.81):
@@ -99,7 +100,8 @@ def test_profiles_average_with_sample_weights():
 def test_profile_standard_error_over_a_stage_periods():
     rows = np.array([[1.0, 2.0], [3.0, 2.5], [5.0, np.nan], [7.0, 3.0]])
     prof = xr.Dataset({"mean_vz": (("period", "r2"), rows), "samples": (("period", "r2"), np.ones((4, 2), int)),
-                       "period_start": ("period", np.arange(4) * T)}, coords={"period": np.arange(4), "r2": [0.25, 0.75]})
+                       "period_start": ("period", np.arange(4) * T)},
+                      coords={"period": np.arange(4), "r2": [0.25, 0.75]})
     err = an.stage_profile_errors(prof, [an.Stage("a", 0.0, 3 * T), an.Stage("b", 3 * T, 4 * T)])
     # stage a: periods 0-2: bin 0 {1, 3, 5}: s = 2, se = 2/sqrt(3); bin 1 {2, 2.5} (NaN skipped)
     np.testing.assert_allclose(err.sel(stage="a"), [2 / np.sqrt(3), np.std([2.0, 2.5], ddof=1) / np.sqrt(2)])

@@ -72,7 +72,8 @@ def test_malformed_json_and_missing_file(tmp_path):
 def test_immersion_check_refuses_a_shallow_bed_unless_allowed(tmp_path):
     shallow = REGISTRY / "quick" / "quick_baseline.json"
     refused = subprocess.run([sys.executable, "-m", "taichi_dem.run", str(shallow), "--out", str(tmp_path / "r"),
-                              "--set", "tube.may_leave_bed=false"], capture_output=True, text=True, cwd=ROOT, timeout=300)
+                              "--set", "tube.may_leave_bed=false"],
+                             capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert refused.returncode == 2 and "Traceback" not in refused.stderr
     assert not (tmp_path / "r").exists()  # nothing written
     assert "field 'particles.count'" in refused.stderr and "tube.may_leave_bed" in refused.stderr

@@ -4,13 +4,13 @@ checkpoints that move between the two schemes."""
 
 import numpy as np
 import taichi as ti
+from test_engine_invariants import N, box_walls, dense_cluster
 
 from taichi_dem.constants import derive
 from taichi_dem.engine import Engine
 from taichi_dem.neighbors import NeighborList
 
 from conftest import spec_with
-from test_engine_invariants import N, box_walls, dense_cluster
 
 
 def engines(c, dom, **kw):

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from taichi_dem.constants import derive
-from taichi_dem.packing import fcc_block
-from taichi_dem.system import Geometry, build_engine
 from taichi_dem.observables import Observer
+from taichi_dem.packing import fcc_block
+from taichi_dem.spec import load_spec
+from taichi_dem.system import Geometry, build_engine
 
 from conftest import REGISTRY
-from taichi_dem.spec import load_spec
 
 N = 900  # several blocks of the observables' reduction (Observer.BLOCK = 256)
 
@@ -110,7 +110,8 @@ def test_tracer_set_chosen_later_spans_the_column_at_that_time(system):
     from taichi_dem.run import Schedule
 
     spec, c, geo, eng = system
-    spec = spec.model_copy(update={"output": spec.output.model_copy(update={"tracer_periods": [0.0, 2.0], "tracers": 4})})
+    output = spec.output.model_copy(update={"tracer_periods": [0.0, 2.0], "tracers": 4})
+    spec = spec.model_copy(update={"output": output})
     sched = Schedule(spec, c.dt)
     sets = TracerSets(spec, sched, geo, 2 * c.radius)
     x = eng.get_state()["x"]

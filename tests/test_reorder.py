@@ -1,13 +1,13 @@
 """Spatial sorting: particles move in memory with their whole state, invisibly outside."""
 
 import numpy as np
+from test_engine_invariants import N, box_walls, dense_cluster
+from test_half_list import pair_history
 
 from taichi_dem.constants import derive
 from taichi_dem.engine import Engine
 
 from conftest import spec_with
-from test_engine_invariants import N, box_walls, dense_cluster
-from test_half_list import pair_history
 
 
 def test_sorting_moves_every_particle_with_its_state():

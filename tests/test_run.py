@@ -3,10 +3,7 @@ outputs, kill -9 + --resume, bad input and faults."""
 
 import json
 import signal
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import netCDF4
 import numpy as np
@@ -18,7 +15,7 @@ from taichi_dem.schema import schema_text
 from taichi_dem.spec import load_spec
 from taichi_dem.system import Geometry, walls
 
-from conftest import PERIODS, REGISTRY, ROOT, TINY, edited_spec, run_cli
+from conftest import PERIODS, REGISTRY, TINY, edited_spec, run_cli
 
 FILES = ("timeseries", "tracers", "profiles", "snapshots")
 
@@ -90,7 +87,8 @@ def test_run_writes_documented_outputs(tiny_run):
         json.loads((tiny_run / "versions.json").read_text()))
     assert json.loads((tiny_run / "status.json").read_text())["state"] == "complete"
     sizes = {"timeseries": {"time": 21}, "tracers": {"time": 21, "tracer": 3},
-             "profiles": {"period": 0, "r2": 2}, "snapshots": {"snapshot": 5, "particle": 1000}}  # t/T = 0, .1, .2, .3, .4
+             "profiles": {"period": 0, "r2": 2},
+             "snapshots": {"snapshot": 5, "particle": 1000}}  # t/T = 0, .1, .2, .3, .4
     for name in FILES:
         ds = xr.open_dataset(tiny_run / f"{name}.nc")
         for dim, size in sizes[name].items():

@@ -10,7 +10,7 @@ from taichi_dem.constants import derive
 from taichi_dem.domain import Domain
 from taichi_dem.drive import Drive
 from taichi_dem.engine import Engine
-from taichi_dem.walls import AnnulusWall, CylinderWall, PlaneWall
+from taichi_dem.walls import AnnulusWall, CylinderWall
 
 from conftest import spec_with
 
@@ -60,7 +60,8 @@ def test_no_contact_just_outside_each_face():
 def test_silo_side_wall_pushes_inward():
     c = derive(spec_with("gravity=0"))
     radius = 0.01
-    eng = single(c, [CylinderWall((0.0, 0.0), radius, c.mu_s_pw, c.mu_r_pw)], (-0.012, -0.012, -0.01), (0.012, 0.012, 0.01))
+    eng = single(c, [CylinderWall((0.0, 0.0), radius, c.mu_s_pw, c.mu_r_pw)],
+                 (-0.012, -0.012, -0.01), (0.012, 0.012, 0.01))
     p = (radius - c.radius + D0) * np.array([0.6, 0.8, 0.0])
     eng.set_state(p[None, :], consts=c)
     f = eng.state.f.to_numpy()[0]
@@ -71,7 +72,8 @@ def test_silo_side_wall_pushes_inward():
 def test_silo_side_wall_no_contact_just_inside_and_on_the_axis():
     c = derive(spec_with("gravity=0"))
     radius = 0.01
-    eng = single(c, [CylinderWall((0.0, 0.0), radius, c.mu_s_pw, c.mu_r_pw)], (-0.012, -0.012, -0.01), (0.012, 0.012, 0.01))
+    eng = single(c, [CylinderWall((0.0, 0.0), radius, c.mu_s_pw, c.mu_r_pw)],
+                 (-0.012, -0.012, -0.01), (0.012, 0.012, 0.01))
     for p in ((radius - c.radius - D0) * np.array([0.6, 0.8, 0.0]), np.zeros(3)):
         eng.set_state(p[None, :], consts=c)
         assert not eng.state.f.to_numpy().any(), p

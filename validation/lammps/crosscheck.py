@@ -808,7 +808,8 @@ def cmd_walltest(args) -> None:
         ("tube outer face", geo["r_out"] + R - d, 0.02, d),
         ("tube rim (below)", 0.5 * (geo["r_in"] + geo["r_out"]), geo["z_lo"] - R + d, d),
         ("inner edge (r<r_in, z<z_lo, 45 deg)", geo["r_in"] - (R - d) * s2, geo["z_lo"] - (R - d) * s2, d),
-        ("inner edge, r=r_in-0.3R, z=z_lo-0.3R", geo["r_in"] - 0.3 * R, geo["z_lo"] - 0.3 * R, R - math.hypot(0.3 * R, 0.3 * R)),
+        ("inner edge, r=r_in-0.3R, z=z_lo-0.3R", geo["r_in"] - 0.3 * R, geo["z_lo"] - 0.3 * R,
+         R - math.hypot(0.3 * R, 0.3 * R)),
         ("outer edge (45 deg)", geo["r_out"] + (R - d) * s2, geo["z_lo"] - (R - d) * s2, d),
         ("bore, below the end, r=r_in-0.5R z=z_lo-0.9R", geo["r_in"] - 0.5 * R, geo["z_lo"] - 0.9 * R, 0.0),
         ("bore centre just above the end", 0.0, geo["z_lo"] + 0.1 * R, 0.0),
@@ -861,13 +862,16 @@ def cmd_walltest(args) -> None:
     lines = [
         "units si", "atom_style sphere", "boundary f f f", "comm_modify vel yes", "read_data packing.data",
         "pair_style granular",
-        f"pair_coeff * * hertz/material {c['E_pair']:.10g} {c['eta_pp']:.10g} {c['nu']:.10g} tangential mindlin {c['kt']:.10g} 1.0 {c['mu_s_pp']} damping viscoelastic limit_damping",
+        f"pair_coeff * * hertz/material {c['E_pair']:.10g} {c['eta_pp']:.10g} {c['nu']:.10g} "
+        f"tangential mindlin {c['kt']:.10g} 1.0 {c['mu_s_pp']} damping viscoelastic limit_damping",
         f"timestep {c['dt']:.17g}",
         f"variable zt equal {vib['amplitude']}*sin(2*PI*{vib['frequency']}*time)",
         f"region tA cylinder z 0 0 {geo['r_out']} {geo['z_lo']} {geo['z_hi']} side in move NULL NULL v_zt units box",
-        f"region tB cylinder z 0 0 {geo['r_in']} {geo['z_lo'] - 1} {geo['z_hi'] + 1} side out move NULL NULL v_zt units box",
+        f"region tB cylinder z 0 0 {geo['r_in']} {geo['z_lo'] - 1} {geo['z_hi'] + 1} side out "
+        "move NULL NULL v_zt units box",
         "region tube intersect 2 tA tB side out",
-        f"region bore cylinder z 0 0 {geo['r_in']} {geo['z_lo']} {geo['z_hi']} side in open 1 open 2 move NULL NULL v_zt units box",
+        f"region bore cylinder z 0 0 {geo['r_in']} {geo['z_lo']} {geo['z_hi']} side in open 1 open 2 "
+        "move NULL NULL v_zt units box",
         "group g1 id 1",
         wall_fix("wt", "tube", c, c["mu_s_pw"]),
         "fix nve all nve/sphere",
@@ -968,7 +972,9 @@ def cmd_collisions(args) -> None:
     for k, (partner, vn, vt, w) in enumerate(COLLISION_CASES):
         y0 = 5e-3 * k  # cases side by side across the tangential motion (along x): no cross-talk
         if partner == "wall":
-            xs.append((0.0, y0, R)); vs.append((vt, 0.0, -vn)); ws.append((0.0, w, 0.0))
+            xs.append((0.0, y0, R))
+            vs.append((vt, 0.0, -vn))
+            ws.append((0.0, w, 0.0))
         else:  # as taichi_dem/collision.py: touching at the contact point, upper one first
             z0 = 0.05
             xs += [(0.0, y0, z0 + R), (0.0, y0, z0 - R)]
@@ -1062,7 +1068,8 @@ def cmd_devpack(args) -> None:
     still = Drive({"amplitude": 0.0, "frequency": 10.0})
     n = int(round(args.settle / c["dt"]))
     text = lammps_input(spec, c, still, n, n, max(1, n // 10), "inner", True, dump="settled.dump")
-    text = text.replace("fix nve all nve/sphere", f"fix nve all nve/sphere\nfix visc all viscous {args.viscous * c['m']:.6g}")
+    text = text.replace("fix nve all nve/sphere",
+                        f"fix nve all nve/sphere\nfix visc all viscous {args.viscous * c['m']:.6g}")
     (work / "in.devpack").write_text(text)
     wall = run_lammps(work, "in.devpack", "log.devpack", "screen.devpack")
     frames = list(read_dump(work / "settled.dump"))

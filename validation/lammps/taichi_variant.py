@@ -48,6 +48,7 @@ def prepare_code(commit: str, where: Path) -> Path:
 
 def patch_slip_lammps() -> None:
     import taichi as ti
+
     import taichi_dem.contact_law as cl
     import taichi_dem.forces as forces
 
@@ -91,6 +92,7 @@ def patch_start_state(npz: str) -> None:
     state LAMMPS settled into) with all contact history empty, instead of the filling
     cache: what taichi_dem/filling.py's fill() does after its settling, without settling."""
     import numpy as np
+
     import taichi_dem.filling as filling
 
     def fill(spec, cache_dir=None, progress=None):
