@@ -20,7 +20,6 @@ from .profiles import stage_profile_errors, stage_profiles
 from .stages import detect_stages, window_table
 from .tracers import acceleration_phases, oscillation_amplitude, phase_lag, tracer_kinematics
 
-
 TRACER_WINDOW = (5.0, 15.0)  # periods: the paper's window of Fig. 3 (with the tracer set chosen by its start)
 
 
@@ -92,8 +91,12 @@ def report_run(run_dir: Path, out: Path) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     summary, stages, (profs, errors) = summarize(run)
     written = []
-    for name, fig in (("fig1_snapshot", fig_snapshot(run)), ("fig2_column_height", fig_column_height(run, stages)),
-                      ("fig3_tracers", fig_tracers(run, TRACER_WINDOW if summary["periods"] >= TRACER_WINDOW[1] else None))) + ((("fig4_profiles", fig_profiles(profs, run, errors)),) if profs is not None else ()):
+    window = TRACER_WINDOW if summary["periods"] >= TRACER_WINDOW[1] else None
+    figures = [("fig1_snapshot", fig_snapshot(run)), ("fig2_column_height", fig_column_height(run, stages)),
+               ("fig3_tracers", fig_tracers(run, window))]
+    if profs is not None:
+        figures.append(("fig4_profiles", fig_profiles(profs, run, errors)))
+    for name, fig in figures:
         path = out / f"{name}.png"
         fig.savefig(path)
         written.append(path.name)
@@ -139,6 +142,9 @@ def report_sweep(sweep_dir: Path, out: Path) -> int:
 
 
 def main(argv=None) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only: no window, whatever the machine's default backend
     p = make_parser(
         "analysis.report", "report",
         "Every figure as PNG (fig1_snapshot, fig2_column_height, fig3_tracers, fig4_profiles)\n"

@@ -1,4 +1,4 @@
-"""Stage detection: periodic versus period-doubling motion of the column (PHYSICS.md §7).
+"""Stage detection: periodic versus period-doubling motion of the column (docs/MODEL.md §7).
 
 In sliding windows of ``window`` periods (an even number, so that f and f/2 are exact
 DFT frequencies of the window) the detrended column height has spectral power P(f) and

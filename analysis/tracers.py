@@ -67,5 +67,6 @@ def oscillation_amplitude(displacement: xr.DataArray, period: float, start: floa
     if not halves:
         raise ValueError("no whole period after start")
     out = xr.concat(halves, dim="period").mean("period")
-    out.attrs.update(units=displacement.attrs.get("units", "m"), long_name="oscillation amplitude (mean half range per period)")
+    out.attrs.update(units=displacement.attrs.get("units", "m"),
+                     long_name="oscillation amplitude (mean half range per period)")
     return out

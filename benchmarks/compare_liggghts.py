@@ -2,7 +2,7 @@
 
     python benchmarks/compare_liggghts.py [--n 20000] [--steps 1000] [--pairs 3] [--ranks 2]
 
-Both codes get the same FCC bed of paper particles (PHYSICS.md §5 material, dt =
+Both codes get the same FCC bed of paper particles (docs/MODEL.md §5 material, dt =
 t_col/30) in a square box of plane walls (47 d wide), settle it for ``--settle`` steps,
 then run ``--steps`` timed steps; this is repeated ``--pairs`` times, the codes
 alternating. LIGGGHTS runs `pair gran model hertz tangential history rolling_friction cdt`

@@ -2,7 +2,7 @@
 
     python benchmarks/throughput.py [--n 20000] [--steps 1000] [--repeats 3] [--arch cpu]
 
-Builds an FCC bed of n particles (PHYSICS.md §5 material, dt = t_col/30) in a square box
+Builds an FCC bed of n particles (docs/MODEL.md §5 material, dt = t_col/30) in a square box
 of plane walls, settles it under gravity, then times blocks of steps. Prints a table and
 one JSON line (median over the repeats).
 """

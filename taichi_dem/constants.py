@@ -1,6 +1,6 @@
 """Contact constants derived from a run spec (pure Python, no Taichi).
 
-Implements PHYSICS.md §2 (rho, G, k_t prefactor, A_t), §3 (A_n from eps by inverting the
+Implements docs/MODEL.md §2 (rho, G, k_t prefactor, A_t), §3 (A_n from eps by inverting the
 Padé form of Müller & Pöschel 2011) and §4 (t_col, dt). Every number the engine uses is
 computed here, once.
 """
@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 from .spec import RunSpec
 
-# PHYSICS.md §3: coefficients of the Padé form eps(x).
+# docs/MODEL.md §3: coefficients of the Padé form eps(x).
 _PADE_NUM = (1.0, 0.501086)
 _PADE_DEN = (1.0, 0.501086, 1.15345, 0.577977, 0.532178)
-# PHYSICS.md §4: elastic head-on Hertz collision time prefactor.
+# docs/MODEL.md §4: elastic head-on Hertz collision time prefactor.
 T_COL_PREFACTOR = 3.218
 
 
@@ -24,12 +24,12 @@ def sphere_mass(diameter: float, density: float) -> float:
 
 
 def hertz_factor(youngs_modulus: float, poisson_ratio: float) -> float:
-    """2Y / (3(1 - nu^2)): rho = hertz_factor * sqrt(R_eff) (PHYSICS.md §2)."""
+    """2Y / (3(1 - nu^2)): rho = hertz_factor * sqrt(R_eff) (docs/MODEL.md §2)."""
     return 2.0 * youngs_modulus / (3.0 * (1.0 - poisson_ratio**2))
 
 
 def pade_restitution(x: float) -> float:
-    """eps(x) of PHYSICS.md §3, x = sqrt(beta) v^(1/10)."""
+    """eps(x) of docs/MODEL.md §3, x = sqrt(beta) v^(1/10)."""
     num = _PADE_NUM[0] + _PADE_NUM[1] * x
     den = sum(c * x**k for k, c in enumerate(_PADE_DEN))
     return num / den
@@ -52,14 +52,14 @@ def invert_pade(eps: float) -> float:
 
 
 def damping_from_restitution(eps: float, rho: float, m_eff: float, v_ref: float) -> float:
-    """A_n [s] from eps at v_ref for a contact of stiffness rho and mass m_eff (PHYSICS.md §3)."""
+    """A_n [s] from eps at v_ref for a contact of stiffness rho and mass m_eff (docs/MODEL.md §3)."""
     x = invert_pade(eps)
     beta = x**2 / v_ref**0.2
     return 2.0 * beta / (3.0 * (rho / m_eff) ** 0.4)
 
 
 def collision_time(m_eff: float, rho: float, v: float) -> float:
-    """t_col = 3.218 (m_eff/rho)^(2/5) v^(-1/5) (PHYSICS.md §4)."""
+    """t_col = 3.218 (m_eff/rho)^(2/5) v^(-1/5) (docs/MODEL.md §4)."""
     return T_COL_PREFACTOR * (m_eff / rho) ** 0.4 * v ** -0.2
 
 
@@ -89,7 +89,7 @@ class Constants:
 
 
 def derive(spec: RunSpec) -> Constants:
-    """All contact constants of ``spec`` (PHYSICS.md §2–4, particle-particle calibration)."""
+    """All contact constants of ``spec`` (docs/MODEL.md §2–4, particle-particle calibration)."""
     mat = spec.material
     radius = 0.5 * spec.particles.diameter
     mass = sphere_mass(spec.particles.diameter, spec.particles.density)

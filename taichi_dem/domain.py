@@ -17,7 +17,7 @@ class Domain:
     @property
     def period(self) -> tuple:
         """Box length along each periodic axis, 0 along the others."""
-        return tuple(float(h - l) if p else 0.0 for l, h, p in zip(self.lo, self.hi, self.periodic))
+        return tuple(float(hi - lo) if p else 0.0 for lo, hi, p in zip(self.lo, self.hi, self.periodic))
 
     def wrap(self, x: np.ndarray) -> np.ndarray:
         x = np.array(x, dtype=np.float64)

@@ -1,4 +1,4 @@
-"""The tube's drive (PHYSICS.md §5, Eq. 8, and the start options of ``vibration.start``).
+"""The tube's drive (docs/MODEL.md §5, Eq. 8, and the start options of ``vibration.start``).
 
 One law covers the three starts:
 

@@ -7,14 +7,14 @@ import taichi as ti
 
 from . import backend
 from .constants import Constants
-from .domain import Domain
 from .contact_law import ContactLaw
+from .domain import Domain
 from .forces import ForceField, inverse
 from .integrator import VelocityVerlet
 from .neighbors import NeighborList
+from .pairs import turn_flipped
 from .reorder import MemoryOrder
 from .state import ParticleState
-from .pairs import turn_flipped
 from .walls import Wall, check_kind
 
 Friction = ti.types.struct(mu_s=ti.f64, mu_r=ti.f64)

@@ -1,5 +1,5 @@
 """Initial bed: pour into silo and tube (tube at rest), settle, level, measure, cache
-(PHYSICS.md §5).
+(docs/MODEL.md §5).
 
 1. Starting positions, by ``filling.method``:
    - ``random`` (default): random sequential insertion (``insertion``): seeded uniform
@@ -106,10 +106,11 @@ def clear_of_walls(p: np.ndarray, geo: Geometry, r: float) -> np.ndarray:
 def insertion(spec, geo: Geometry, n: int) -> np.ndarray:
     """Random sequential insertion of ``n`` spheres (seeded by numerics.seed) into the free
     space from the floor up to the height where they make solid fraction
-    filling.insertion_fraction of the volume open to their centres: candidates are drawn uniformly and each is kept only if it
-    overlaps no wall and no sphere kept before it. Candidates come in batches: a k-d tree of
-    the kept spheres screens a batch, then the batch's own pairs are resolved in draw order,
-    which keeps exactly the spheres one-by-one insertion would keep."""
+    filling.insertion_fraction of the volume open to their centres: candidates are drawn
+    uniformly and each is kept only if it overlaps no wall and no sphere kept before it.
+    Candidates come in batches: a k-d tree of the kept spheres screens a batch, then the
+    batch's own pairs are resolved in draw order, which keeps exactly the spheres one-by-one
+    insertion would keep."""
     from scipy.spatial import cKDTree
 
     d = spec.particles.diameter

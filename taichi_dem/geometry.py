@@ -1,4 +1,4 @@
-"""Derived sizes of the silo-tube system (PHYSICS.md §5), in one place (pure Python: the
+"""Derived sizes of the silo-tube system (docs/MODEL.md §5), in one place (pure Python: the
 spec's checks use it as well as the engine)."""
 
 import math

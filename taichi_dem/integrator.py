@@ -1,4 +1,4 @@
-"""Velocity-Verlet integration of translation and rotation (second order, PHYSICS.md §1).
+"""Velocity-Verlet integration of translation and rotation (second order, docs/MODEL.md §1).
 
 A step is: half kick (v, ω with the old forces), drift (x), new forces, half kick. Forces
 that depend on velocity see the half-step velocity, as in LAMMPS/LIGGGHTS nve/sphere.

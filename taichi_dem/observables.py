@@ -1,4 +1,4 @@
-"""Observables of the capillarity system, reduced on the device (docs/MODEL.md §7); their
+"""Observables of the capillarity system, reduced on the device (docs/MODEL.md §10); their
 names, units and files are the variable table's (variables.py).
 
 Per sample: z-histograms of the particles in the tube's core cylinder (r < r_in, at any
@@ -6,7 +6,8 @@ height, so the column's surface is defined even when it sinks below the tube's l
 and outside the tube (r > r_out), kinetic energy, contact count, mean vertical velocity of
 the particles inside the tube (r < r_in, above its lower end), and sums for the radial
 profile of their v_z in equal-width bins of r, each at least one diameter wide, spanning the
-disc that centres can reach, r <= r_in - R. Only these small arrays move to the host. The reduction is parallel and still bitwise reproducible: counts are
+disc that centres can reach, r <= r_in - R. Only these small arrays move to the host. The
+reduction is parallel and still bitwise reproducible: counts are
 integers (atomics in any order are exact), and the floating-point sums are taken by fixed
 blocks of particles, each summed in slot order, then over the blocks in order.
 
@@ -24,7 +25,6 @@ import math
 import numpy as np
 import taichi as ti
 
-from .types import vec3
 from .domain import min_image
 
 HEX_PACKING_2D = math.pi / (2.0 * math.sqrt(3.0))

@@ -50,7 +50,7 @@ class Particles(_Strict):
 
 
 class Material(_Strict):
-    """Elastic and dissipative constants shared by particles and walls (PHYSICS.md §2–4)."""
+    """Elastic and dissipative constants shared by particles and walls (docs/MODEL.md §2–4)."""
 
     youngs_modulus: float = Field(gt=0, description="Young's modulus Y [Pa]")
     poisson_ratio: float = Field(gt=-1.0, lt=0.5, description="Poisson's ratio nu [-]")
@@ -89,7 +89,9 @@ class Contact(_Strict):
         default="history", description="tangential force: Cundall-Strack spring with history, dashpot and Coulomb cap")
     rolling: Literal["constant_torque", "spring_dashpot"] = Field(
         default="constant_torque",
-        description="rolling resistance: constant directional torque (model A) or elastic-plastic spring-dashpot (model C)")
+
+            description="rolling resistance: constant directional torque (model A) or elastic-plastic spring-"
+                        "dashpot (model C)")
     rolling_stiffness: float = Field(
         default=2.25, gt=0, description="spring_dashpot: k_r = rolling_stiffness k_n (mu_r R_eff)^2 [-]")
     rolling_damping: float = Field(
@@ -100,7 +102,7 @@ class Numerics(_Strict):
     """Time step, neighbour search and backend settings."""
 
     dt_fraction: float = Field(
-        default=30.0, ge=10.0, description="dt = t_col / dt_fraction (PHYSICS.md §4)"
+        default=30.0, ge=10.0, description="dt = t_col / dt_fraction (docs/MODEL.md §4)"
     )
     skin_fraction: float = Field(
         default=0.1, gt=0, le=1.0, description="Verlet skin as a fraction of the diameter"
@@ -128,7 +130,7 @@ class Silo(_Strict):
 
 
 class Tube(_Strict):
-    """The vibrated tube: a solid annulus coaxial with the silo (PHYSICS.md §5)."""
+    """The vibrated tube: a solid annulus coaxial with the silo (docs/MODEL.md §5)."""
 
     inner_diameter: float = Field(gt=0, description="inner diameter d [m]")
     wall_thickness: float = Field(gt=0, description="wall thickness [m]")
@@ -154,18 +156,20 @@ class Vibration(_Strict):
                     "z = A (1 - cos wt) (at rest at its lowest position, z = 0, at t = 0); ramp: "
                     "z = A min(1, t / (ramp_periods T)) sin(wt) (from rest, amplitude ramped)",
     )
-    ramp_periods: float = Field(default=1.0, gt=0, description="periods over which start = ramp grows the amplitude to A")
+    ramp_periods: float = Field(default=1.0, gt=0,
+        description="periods over which start = ramp grows the amplitude to A")
 
 
 class Controls(_Strict):
-    """The source's two control experiments (PHYSICS.md §5), as toggles."""
+    """The source's two control experiments (docs/MODEL.md §5), as toggles."""
 
     frictionless_silo: Literal["none", "side", "floor", "both"] = Field(
         default="none",
         description="no sliding or rolling friction on the silo's side wall, its floor, or both "
                     "(control a; true means both, false none)",
     )
-    periodic_lateral: bool = Field(default=False, description="periodic x, y boundaries (square cell of the silo's area) instead of the side wall")
+    periodic_lateral: bool = Field(default=False,
+        description="periodic x, y boundaries (square cell of the silo's area) instead of the side wall")
 
     @field_validator("frictionless_silo", mode="before")
     @classmethod
@@ -182,14 +186,23 @@ class Filling(_Strict):
                     "jittered staggered lattice, poured (settles into a crystal); file: the packing in "
                     "filling.file, settled",
     )
-    insertion_fraction: float = Field(default=0.3, gt=0, le=0.35, description="solid fraction of the random insertion before pouring")
-    extra_fraction: float = Field(default=0.15, ge=0, le=2, description="extra particles poured, then removed from the top to level the bed")
-    lattice_spacing: float = Field(default=1.1, ge=1.0, le=2.0, description="spacing of the pouring lattice in diameters (method lattice)")
-    file: str | None = Field(default=None, description="packing file of method file: a run's snapshots.nc (last snapshot), a CSV (x,y,z,radius) or a LAMMPS data file (atom_style sphere)")
-    file_format: Literal["auto", "netcdf", "csv", "lammps"] = Field(default="auto", description="format of filling.file (auto: by its suffix)")
-    max_overlap: float = Field(default=0.05, gt=0, le=0.5, description="largest overlap allowed in filling.file, as a fraction of the diameter")
-    level: bool = Field(default=True, description="level the bed: keep the particles.count lowest (a file may then hold more)")
-    settle_velocity: float = Field(default=0.005, gt=0, description="settled when the rms particle speed is below this [m/s]")
+    insertion_fraction: float = Field(default=0.3, gt=0, le=0.35,
+        description="solid fraction of the random insertion before pouring")
+    extra_fraction: float = Field(default=0.15, ge=0, le=2,
+        description="extra particles poured, then removed from the top to level the bed")
+    lattice_spacing: float = Field(default=1.1, ge=1.0, le=2.0,
+        description="spacing of the pouring lattice in diameters (method lattice)")
+    file: str | None = Field(default=None,
+        description="packing file of method file: a run's snapshots.nc (last snapshot), a CSV (x,y,z,radius) or a"
+                    " LAMMPS data file (atom_style sphere)")
+    file_format: Literal["auto", "netcdf", "csv", "lammps"] = Field(default="auto",
+        description="format of filling.file (auto: by its suffix)")
+    max_overlap: float = Field(default=0.05, gt=0, le=0.5,
+        description="largest overlap allowed in filling.file, as a fraction of the diameter")
+    level: bool = Field(default=True,
+        description="level the bed: keep the particles.count lowest (a file may then hold more)")
+    settle_velocity: float = Field(default=0.005, gt=0,
+        description="settled when the rms particle speed is below this [m/s]")
     max_settle_time: float = Field(default=1.0, gt=0, description="give up settling after this simulated time [s]")
 
     @model_validator(mode="after")
@@ -200,13 +213,17 @@ class Filling(_Strict):
 
 
 class Output(_Strict):
-    """What the run records (PHYSICS.md §7 observables)."""
+    """What the run records (docs/MODEL.md §10)."""
 
     samples_per_period: int = Field(default=50, ge=50, description="time-series samples per period")
-    profile_bins: int | None = Field(default=None, ge=1, description="equal-width bins in r of the radial profiles, each at least one diameter wide (None: as many as fit)")
+    profile_bins: int | None = Field(default=None, ge=1,
+        description="equal-width bins in r of the radial profiles, each at least one diameter wide (None: as many"
+                    " as fit)")
     tracers: int = Field(default=5, ge=3, description="tracer particles per tracer set, bottom to top of the column")
-    tracer_periods: list[float] = Field(default=[0.0], min_length=1, description="periods at whose start a tracer set is chosen across the column")
-    snapshot_every_periods: float = Field(default=5.0, gt=0, description="full snapshots every this many periods (and at the end)")
+    tracer_periods: list[float] = Field(default=[0.0], min_length=1,
+        description="periods at whose start a tracer set is chosen across the column")
+    snapshot_every_periods: float = Field(default=5.0, gt=0,
+        description="full snapshots every this many periods (and at the end)")
     checkpoint_every_periods: float = Field(default=1.0, gt=0, description="checkpoints every this many periods")
 
 
@@ -294,7 +311,7 @@ class RunSpec(_Strict):
         return "deep" if deep else "shallow"
 
     def estimated_bed_top(self) -> float:
-        """z of the bed top for the particle count at solid fraction 0.6 (PHYSICS.md §5)."""
+        """z of the bed top for the particle count at solid fraction 0.6 (docs/MODEL.md §5)."""
         geo = Geometry.from_sections(self.silo, self.tube, self.controls.periodic_lateral)
         d = self.particles.diameter
         return geo.fill_height(self.particles.count * math.pi * d**3 / 6.0 / 0.6)

@@ -1,4 +1,4 @@
-"""The granular-capillarity system of a spec: silo, tube, domain and engine (PHYSICS.md §5).
+"""The granular-capillarity system of a spec: silo, tube, domain and engine (docs/MODEL.md §5).
 
 Walls, in order: the silo bottom (plane), the silo side (cylinder; absent with
 ``controls.periodic_lateral``, where x and y wrap on a square of the silo's area), the tube

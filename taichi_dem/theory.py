@@ -1,7 +1,7 @@
 """Exact single-collision theory used to check the engine (scipy, no Taichi).
 
-- ``exact_restitution``: integrates the 1-D collision ODE of PHYSICS.md §2 (viscoelastic
-  Hertz, force cut at zero) — the ground truth of PHYSICS.md §3.
+- ``exact_restitution``: integrates the 1-D collision ODE of docs/MODEL.md §2 (viscoelastic
+  Hertz, force cut at zero) — the ground truth of docs/MODEL.md §3.
 - ``hertz_contact_time`` / ``hertz_max_overlap``: the elastic (A_n = 0) Hertz collision.
 - ``sliding_impact``: rigid-body oblique impact of a sphere on a wall with Coulomb friction
   in the gross-sliding regime.
@@ -58,7 +58,7 @@ def exact_collision(v: float, rho: float, m_eff: float, a_n: float) -> dict:
 
 
 def exact_restitution(v: float, rho: float, m_eff: float, a_n: float) -> float:
-    """ε(v) from the exact collision integral (PHYSICS.md §3, ground truth)."""
+    """ε(v) from the exact collision integral (docs/MODEL.md §3, ground truth)."""
     return exact_collision(v, rho, m_eff, a_n)["restitution"]
 
 

@@ -9,7 +9,7 @@ holds exactly that text). A new output is one row here, plus the code that compu
 
 from dataclasses import dataclass
 
-# The free surface of a region (docs/MODEL.md §7), the one wording of its definition.
+# The free surface of a region (docs/MODEL.md §10), the one wording of its definition.
 SURFACE = ("the z below which all but half a close-packed monolayer of the region's particles lie, "
            "plus one radius")
 DEFINITIONS = {

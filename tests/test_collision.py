@@ -1,4 +1,4 @@
-"""Single impacts through the engine's kernels against exact theory (PHYSICS.md §2–3)."""
+"""Single impacts through the engine's kernels against exact theory (docs/MODEL.md §2–3)."""
 
 import numpy as np
 import pytest

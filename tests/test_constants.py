@@ -1,4 +1,4 @@
-"""Derived constants (PHYSICS.md §2–4) and the exact theory against PHYSICS.md §6."""
+"""Derived constants (docs/MODEL.md §2–4) and the exact theory against docs/MODEL.md §6."""
 
 import pytest
 
@@ -17,7 +17,7 @@ def test_reference_values(paper_spec):
     assert rel(c.damping_normal, 9.047e-6) < 1e-4
     assert rel(c.kt_factor, 9.143e6) < 1e-4
     assert rel(c.damping_tangential, 96.50) < 1e-4
-    # PHYSICS.md §4's formula gives 6.1907e-5 s (the exact elastic Hertz integral agrees to
+    # docs/MODEL.md §4's formula gives 6.1907e-5 s (the exact elastic Hertz integral agrees to
     # 1e-5); §6 lists 6.175e-5 s, 0.25% lower. Both within 0.5%.
     assert rel(c.t_col, 6.175e-5) < 5e-3
     assert rel(c.t_col, theory.hertz_contact_time(1.0, c.rho_pp, c.mass / 2)) < 1e-4

@@ -1,4 +1,4 @@
-"""Rolling resistance (PHYSICS.md §2, directional constant torque, model A) on a plane."""
+"""Rolling resistance (docs/MODEL.md §2, directional constant torque, model A) on a plane."""
 
 import numpy as np
 import pytest
@@ -62,6 +62,7 @@ def test_sphere_at_rest_stays_at_rest(paper_spec):
 import taichi as ti  # noqa: E402
 
 from taichi_dem.contact_law import ContactLaw  # noqa: E402
+
 from conftest import spec_with  # noqa: E402
 
 

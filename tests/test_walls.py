@@ -10,7 +10,7 @@ from taichi_dem.constants import derive
 from taichi_dem.domain import Domain
 from taichi_dem.drive import Drive
 from taichi_dem.engine import Engine
-from taichi_dem.walls import AnnulusWall, CylinderWall
+from taichi_dem.walls import AnnulusWall, CylinderWall, PlaneWall
 
 from conftest import spec_with
 
@@ -42,7 +42,7 @@ def test_tube_contact_normal_and_force(where, position, normal):
     eng = single(c, [tube(c)])
     eng.set_state(np.array([position(c.radius)]), consts=c)
     f = eng.state.f.to_numpy()[0]
-    expected = c.rho_pw * D0**1.5  # elastic Hertz at rest (PHYSICS.md §2)
+    expected = c.rho_pw * D0**1.5  # elastic Hertz at rest (docs/MODEL.md §2)
     assert np.linalg.norm(f) == pytest.approx(expected, rel=1e-6), where
     np.testing.assert_allclose(f / np.linalg.norm(f), normal, atol=1e-9)
 

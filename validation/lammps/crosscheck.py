@@ -30,7 +30,7 @@ with v_z = -v_tube(0). Positions and velocities are transformed back to the lab 
 the dump is analysed.
 
 Only numpy and matplotlib (and xarray/netCDF4 to read our time series) are needed; the
-constants are computed here from the spec (PHYSICS.md §2-4) and, where taichi_dem imports,
+constants are computed here from the spec (docs/MODEL.md §2-4) and, where taichi_dem imports,
 checked against taichi_dem.constants.derive.
 """
 
@@ -75,7 +75,7 @@ DEEP_SPEC = REPO / "registry" / "deep" / "baseline.json"
 
 
 # ----------------------------------------------------------------------------------------
-# spec and constants (PHYSICS.md §2-4, the same formulas as taichi_dem/constants.py)
+# spec and constants (docs/MODEL.md §2-4, the same formulas as taichi_dem/constants.py)
 # ----------------------------------------------------------------------------------------
 
 def load_spec(path: str | None) -> dict:
