@@ -22,7 +22,11 @@ def init(arch: str = "cpu", cpu_threads: int | None = None) -> str:
         if arch not in ("auto", _active["requested"]) and not (arch == "gpu" and _active["arch"] == "cuda"):
             raise RuntimeError(f"Taichi already initialised on {_active['arch']}; cannot switch to {arch}")
         return _active["arch"]
-    kwargs = dict(default_fp=ti.f64, default_ip=ti.i32, random_seed=0, offline_cache=True)
+    # fast math off (TI_FAST_MATH=1 turns it on, for comparisons): the compiler keeps the
+    # source's floating-point order, so the same arithmetic gives the same bits whatever the
+    # code's structure (README, Reproducibility); it cost no throughput (benchmarks/RESULTS.md).
+    kwargs = dict(default_fp=ti.f64, default_ip=ti.i32, random_seed=0, offline_cache=True,
+                  fast_math=os.environ.get("TI_FAST_MATH", "0") == "1")
     if arch == "cpu":
         if cpu_threads:
             kwargs["cpu_max_num_threads"] = cpu_threads

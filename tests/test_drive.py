@@ -50,3 +50,30 @@ def test_ramp_grows_linearly_then_is_the_sine():
     for t in np.linspace(2.0 / F, 5.0 / F, 11):
         assert d.offset(t) == pytest.approx(sine.offset(t), abs=1e-15)
         assert d.velocity(t) == pytest.approx(sine.velocity(t), abs=1e-12)
+
+
+@pytest.mark.parametrize("start", ["sine", "rest_lowest", "ramp"])
+def test_the_device_moves_the_tube_by_the_hosts_law(start):
+    """The drive law has a host form (drive.py: the recorded tube_z, tube_vz) and a device
+    form (walls.wall_motion: the contact kernels); both must give the same motion."""
+    import taichi as ti
+
+    from taichi_dem.walls import AnnulusWall, Wall, wall_motion
+
+    d = drive(start)
+    times = np.linspace(0.0, 5.0 / F, 101)
+    wall = Wall.field(shape=1)
+    wall[0] = AnnulusWall((0.0, 0.0), 4e-3, 4.6e-3, 0.0, 0.1, 0.5, 0.1, drive=d).as_struct()
+    t_in = ti.field(ti.f64, times.size)
+    dz, vz = ti.field(ti.f64, times.size), ti.field(ti.f64, times.size)
+    t_in.from_numpy(times)
+
+    @ti.kernel
+    def motion():
+        for k in range(times.size):
+            a, v = wall_motion(wall[0], t_in[k])
+            dz[k], vz[k] = a, v[2]
+
+    motion()
+    np.testing.assert_allclose(dz.to_numpy(), [d.offset(t) for t in times], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(vz.to_numpy(), [d.velocity(t) for t in times], rtol=0, atol=1e-13)
