@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import __version__
 from .constants import derive
 from .rundir import save_arrays
 from .system import Geometry, build_engine
@@ -52,6 +53,7 @@ def cache_key(spec) -> str:
     keep["numerics"] = {k: data["numerics"][k] for k in ("dt_fraction", "skin_fraction", "contact_capacity", "seed")}
     keep["periodic_lateral"] = data["controls"]["periodic_lateral"]
     keep["fill_format"] = FILL_FORMAT
+    keep["code_version"] = __version__  # a packing made by another version of the code is not reused
     if spec.filling.method == "file":
         keep["file_sha256"] = hashlib.sha256(Path(spec.filling.file).read_bytes()).hexdigest()
     return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:16]
@@ -157,6 +159,8 @@ def insertion(spec, geo: Geometry, n: int) -> np.ndarray:
 
 
 def settle(engine, spec, label: str, progress=None) -> None:
+    """Step until the rms speed is below filling.settle_velocity; ``progress(text, transient)``
+    hears every 2 ms of simulated time (transient) and the end."""
     fill = spec.filling
     chunk = max(1, int(round(0.002 / engine.dt)))  # 2 ms of simulated time
     t_end = engine.time + fill.max_settle_time
@@ -165,8 +169,10 @@ def settle(engine, spec, label: str, progress=None) -> None:
         v = engine.state.v.to_numpy()
         rms = float(np.sqrt((v**2).sum(axis=1).mean()))
         if progress:
-            progress(f"{label}: t = {engine.time:.3f} s, rms speed {rms:.2e} m/s")
+            progress(f"{label}: t = {engine.time:.3f} s, rms speed {rms:.2e} m/s", True)
         if rms < fill.settle_velocity and engine.time > 0.01:
+            if progress:
+                progress(f"{label}: settled at t = {engine.time:.3f} s (rms speed {rms:.2e} m/s)")
             return
         if engine.time > t_end:
             raise FillError(f"filling.max_settle_time: {label} not settled after {fill.max_settle_time} s "
@@ -203,6 +209,8 @@ def fill(spec, cache_dir: Path | None = None, progress=None) -> dict:
     cache_dir = Path(cache_dir or default_cache_dir())
     path = cache_dir / f"fill-{cache_key(spec)}.npz"
     if path.exists():
+        if progress:
+            progress(f"filling: the cached packing {path}")
         with np.load(path) as data:
             return dict(data)
     consts = derive(spec)
@@ -230,6 +238,8 @@ def fill(spec, cache_dir: Path | None = None, progress=None) -> dict:
         progress("bed: " + ", ".join(f"{k[4:]} {float(v):.4g}" for k, v in state.items() if k.startswith("bed_")))
     cache_dir.mkdir(parents=True, exist_ok=True)
     save_arrays(path, state)
+    if progress:
+        progress(f"filling: packing cached as {path}")
     return state
 
 

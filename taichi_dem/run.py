@@ -29,6 +29,7 @@ def parse(argv):
         examples=[
             ("registry/quick/quick_baseline.json", "the reduced baseline (3 periods) into runs/quick_baseline"),
             ("registry/quick/quick_baseline.json --resume", "continue an interrupted run from its last checkpoint"),
+            ("registry/quick/quick_baseline.json --extend 6", "continue the complete 3-period run to 6 periods"),
             ("registry/deep/baseline.json --out runs/deep --threads 2 --set vibration.periods=5",
              "the deep case for 5 periods on 2 threads"),
         ],
@@ -40,18 +41,32 @@ def parse(argv):
     p.add_argument("--out", type=Path, help="run directory (default runs/<spec name>)")
     p.add_argument("--arch", choices=("cpu", "gpu", "auto"), help="backend (default: numerics.arch)")
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+    p.add_argument("--extend", type=float, metavar="PERIODS",
+                   help="continue a complete run (same spec but vibration.periods) to PERIODS periods in all; "
+                        "the result equals a run asked for PERIODS from the start")
     p.add_argument("--force", action="store_true", help="overwrite an existing run directory")
     p.add_argument("--cache", type=Path, help="filling cache (default $TAICHI_DEM_CACHE or ~/.cache/taichi_dem)")
     p.add_argument("--threads", type=int, help="CPU threads (default: numerics.cpu_threads, else all cores)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    p.add_argument("-q", "--quiet", action="store_true", help="errors only on stderr (run.log keeps every event)")
+    p.add_argument("-v", "--verbose", action="store_true", help="every progress update as a line of its own")
     return p.parse_args(argv)
 
 
-def prepare_dir(run_dir: Path, resume: bool, force: bool) -> bool:
-    """Check the run directory; returns True when a resume applies."""
-    from .rundir import load_checkpoint, read_status
+def prepare_dir(run_dir: Path, resume: bool, force: bool, extend: bool = False) -> bool:
+    """Check the run directory; returns True when a resume (or an extension) applies."""
+    from .rundir import CheckpointError, load_checkpoint, read_status
 
     status = read_status(run_dir)
+    if extend:
+        if status is None or status["state"] != "complete":
+            fail(f"--extend: {run_dir} holds no complete run"
+                 + ("" if status is None else f" ({status['state']}; use --resume)"))
+        try:
+            if load_checkpoint(run_dir) is None:
+                fail(f"--extend: {run_dir} has no final checkpoint (written by taichi_dem before 0.2)")
+        except CheckpointError as err:
+            fail(f"--extend: {err}")
+        return True
     if status is None and run_dir.exists() and any(run_dir.iterdir()) and not force:
         fail(f"--out {run_dir}: directory exists and does not hold a run; use --force to overwrite")
     if status is not None:
@@ -61,9 +76,13 @@ def prepare_dir(run_dir: Path, resume: bool, force: bool) -> bool:
             fail(f"--out {run_dir}: holds a complete run; use --force to overwrite it")
         elif not resume:
             fail(f"--out {run_dir}: holds an unfinished run ({status['state']}); use --resume or --force")
-        elif load_checkpoint(run_dir) is not None:
-            return True
         else:
+            try:
+                found = load_checkpoint(run_dir) is not None
+            except CheckpointError as err:
+                fail(f"--resume: {err}")
+            if found:
+                return True
             shutil.rmtree(run_dir)  # no checkpoint yet: nothing to keep
     run_dir.mkdir(parents=True, exist_ok=True)
     return False
@@ -91,43 +110,60 @@ def main(argv=None) -> int:
     except SpecError as err:
         fail(f"{args.spec}: {err}")
     run_dir = args.out or Path("runs") / spec.name
-    resuming = prepare_dir(run_dir, args.resume, args.force)
+    extend = args.extend is not None
+    if extend and (args.resume or args.force):
+        fail("--extend: not with --resume or --force")
+    resuming = prepare_dir(run_dir, args.resume, args.force, extend)
     if resuming:
         stored = json.loads((run_dir / "spec.json").read_text())
-        if stored != spec.model_dump(mode="json"):
-            changed = sorted(k for k in stored if stored[k] != spec.model_dump(mode="json").get(k))
-            fail(f"--resume: the spec differs from the one the run in {run_dir} started with "
-                 f"(sections: {', '.join(changed)})")
+        if extend:
+            before = stored["vibration"]["periods"]
+            if not args.extend > before:
+                fail(f"--extend {args.extend:g}: the run in {run_dir} already has {before:g} periods")
+            stored["vibration"]["periods"] = args.extend
+            spec = spec.model_copy(update={"vibration": spec.vibration.model_copy(update={"periods": args.extend})})
+        flag = "--extend" if extend else "--resume"
+        mine = spec.model_dump(mode="json")
+        if stored != mine:
+            changed = sorted(k for k in stored if stored[k] != mine.get(k))
+            fail(f"{flag}: the spec differs from the one the run in {run_dir} started with "
+                 f"(sections: {', '.join(changed)}){'; only vibration.periods may change' if extend else ''}")
     with stdout_to_stderr():
-        return execute(spec, run_dir, resuming, args)
+        return execute(spec, run_dir, "extend" if extend else "resume" if resuming else "start", args)
 
 
-def execute(spec, run_dir: Path, resuming: bool, args) -> int:
-    """The run in named steps (``VibratedRun``), under the one error policy (``_failure``)."""
+def execute(spec, run_dir: Path, event: str, args) -> int:
+    """The run in named steps (``VibratedRun``), under the one error policy (``_failure``).
+    ``event``: start, resume or extend (the last two continue from the checkpoint)."""
     from . import backend
-    from .rundir import versions, write_json, write_status
+    from .rundir import append_history, versions, write_json, write_status
+    from .runlog import NORMAL, QUIET, VERBOSE, RunLog
 
+    log = RunLog(run_dir, QUIET if args.quiet else VERBOSE if args.verbose else NORMAL)
     device = backend.init(args.arch or spec.numerics.arch, args.threads or spec.numerics.cpu_threads)
     write_json(run_dir / "spec.json", spec.model_dump(mode="json"))
-    write_json(run_dir / "versions.json", {**versions(), "device": device})
+    if event == "start":
+        write_json(run_dir / "versions.json", {**versions(), "device": device})
+    entry = append_history(run_dir, event, backend=device, periods=spec.vibration.periods)
+    log.event(f"{event}: {spec.name} on {device}, {spec.vibration.periods:g} periods, into {run_dir}")
     write_status(run_dir, "running", device=device, phase="filling")
     run = None
     try:
-        run = VibratedRun(spec, run_dir, device, args)
+        run = VibratedRun(spec, run_dir, device, args, log)
         run.prepare()
-        if resuming:
-            run.restore()
-        else:
+        if event == "start":
             run.start(args.cache)
-        run.open_files(resumed=resuming)
+        else:
+            run.restore()
+        run.open_files(entry)
         run.sample_loop()
     except BaseException as err:  # noqa: BLE001 - every failure is reported by one policy
-        return _failure(err, run_dir, device, spec)
+        return _failure(err, run_dir, device, spec, log)
     run.finish()
     return 0
 
 
-def _failure(err: BaseException, run_dir: Path, device: str, spec) -> int:
+def _failure(err: BaseException, run_dir: Path, device: str, spec, log) -> int:
     """The error policy: status.json says why, outputs are kept, exit code 1 (a non-Exception
     other than an interrupt is re-raised)."""
     from .filling import FillError
@@ -144,6 +180,7 @@ def _failure(err: BaseException, run_dir: Path, device: str, spec) -> int:
         reason = str(err)
     elif isinstance(err, KeyboardInterrupt):
         write_status(run_dir, "failed", device=device, reason="interrupted; continue with --resume")
+        log.error("interrupted; continue with --resume")
         return 1
     elif isinstance(err, Exception):  # anything else: keep the outputs, say why, keep the traceback
         import traceback
@@ -153,7 +190,7 @@ def _failure(err: BaseException, run_dir: Path, device: str, spec) -> int:
     else:
         raise err
     write_status(run_dir, "failed", device=device, reason=reason)
-    print(f"error: run failed: {reason}", file=sys.stderr)
+    log.error(f"run failed: {reason}")
     return 1
 
 
@@ -163,11 +200,12 @@ class VibratedRun:
     truncated to the checkpoint on resume), ``sample_loop`` (steps, samples, profiles,
     snapshots, checkpoints, progress), ``finish``."""
 
-    def __init__(self, spec, run_dir: Path, device: str, args):
-        self.spec, self.run_dir, self.device, self.args = spec, run_dir, device, args
+    def __init__(self, spec, run_dir: Path, device: str, args, log):
+        self.spec, self.run_dir, self.device, self.args, self.log = spec, run_dir, device, args, log
         self.ckpt = None
         self.bed = {}
         self.obs = {}
+        self.t_start = time.perf_counter()
 
     def prepare(self) -> None:
         from .constants import derive
@@ -195,8 +233,7 @@ class VibratedRun:
         from .filling import fill
         from .system import set_vibration
 
-        log = (lambda msg: None) if self.args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
-        start = fill(self.spec, cache, progress=log)
+        start = fill(self.spec, cache, progress=self.log)
         self.bed = {k: float(v) for k, v in start.items() if k.startswith("bed_")}
         start = {**start, "steps": np.int64(0), "last_rebuild": np.int64(0)}
         self.engine.restore(start)
@@ -221,10 +258,19 @@ class VibratedRun:
         self.k0 = int(ckpt["sample"])
         self.obs = {"column_height": float(ckpt.get("column_height", np.nan))}  # the sample before the next
         self.observer.set_tracers(self.tracers.ids)
+        self.log.event(f"continuing from the checkpoint at sample {self.k0} "
+                       f"(period {self.k0 / self.sched.samples_per_period:g})")
 
-    def open_files(self, resumed: bool) -> None:
+    def open_files(self, entry: dict) -> None:
+        """The four files: created with their attributes (source, history, references) on a
+        start, appended to (history gains a line; records after the checkpoint dropped)
+        on a resume or an extension. ``entry``: this event's line of history.jsonl."""
         from .observables import __doc__ as observables_doc
+        from .rundir import REFERENCES, source_text
         from .writers import open_outputs
+
+        resumed = entry["event"] != "start"
+        line = f"{entry['time']} {entry['event']}: {' '.join(map(str, entry['command']))} ({source_text(entry)})"
 
         spec, geo, vib = self.spec, self.geo, self.spec.vibration
         attrs = {"title": f"taichi_dem run {spec.name}", "Conventions": "CF-1.8",
@@ -233,7 +279,8 @@ class VibratedRun:
                  "lateral_reach_m": geo.lateral_reach, "regime": spec.regime(),
                  "filling_method": spec.filling.method, "vibration_start": vib.start,
                  "vibration_amplitude_m": vib.amplitude, "vibration_frequency_Hz": vib.frequency,
-                 "gravity_m_s2": spec.gravity, **self.bed}
+                 "gravity_m_s2": spec.gravity, "source": source_text(entry), "history": line,
+                 "references": REFERENCES, **self.bed}
         self.files = files = open_outputs(self.run_dir, self.tracers.size, self.bins, self.engine.n, attrs)
         if not resumed:
             files["tracers"].write_static(tracer=np.arange(self.tracers.size), **self.tracers.static())
@@ -248,6 +295,8 @@ class VibratedRun:
             files["tracers"].truncate(k0 + 1)
             files["profiles"].truncate(k0 // self.sched.samples_per_period)
             files["snapshots"].truncate(int(ckpt["snapshots"]))
+            for f in files.values():
+                f.add_history(line)
 
     # -- one sample ---------------------------------------------------------------------
     def record(self) -> dict:
@@ -274,6 +323,7 @@ class VibratedRun:
                                        **self.tracers.state(), "sample": np.int64(k),
                                        "column_height": np.float64(self.obs["column_height"]),
                                        "snapshots": np.int64(len(self.files["snapshots"]))})
+        self.log.note(f"checkpoint at sample {k} (period {k / self.sched.samples_per_period:g})")
 
     def sample_loop(self) -> None:
         from tqdm import tqdm
@@ -297,10 +347,14 @@ class VibratedRun:
                 mean_vz, count = self.observer.take_profile()
                 files["profiles"].append(period=k // sched.samples_per_period - 1,
                                          period_start=engine.time - 1.0 / vib.frequency, mean_vz=mean_vz, samples=count)
-            if k % sched.snapshot_every == 0 or k == sched.total:
+            on_cadence = k % sched.snapshot_every == 0
+            if on_cadence:
                 self.snapshot()
-            if k % sched.checkpoint_every == 0 and k < sched.total:
+            if k % sched.checkpoint_every == 0 or k == sched.total:  # the last: for --extend
                 self.checkpoint(k)
+            if k == sched.total and not on_cadence:  # the end's own snapshot, after the checkpoint,
+                self.snapshot()                      # so that an extension drops it
+
             if k % sched.samples_per_period == 0:
                 write_status(self.run_dir, "running", device=self.device, phase="vibrating", progress=k / sched.total)
             rate = (engine.steps - s_wall) / max(time.perf_counter() - t_wall, 1e-9)
@@ -310,10 +364,23 @@ class VibratedRun:
         bar.close()
 
     def finish(self) -> None:
+        """status.json complete, and the summary: where the outputs are, the final
+        period-mean rise, the wall time, what to run next."""
         from .rundir import write_status
 
         write_status(self.run_dir, "complete", device=self.device, steps=self.engine.steps,
                      simulated_time=self.engine.time, regime=self.spec.regime())
+        per = self.sched.samples_per_period
+        periods = self.sched.total / per
+        rise = float(np.mean(self.files["timeseries"].read("capillary_rise")[-per:]))
+        wall = time.perf_counter() - self.t_start
+        self.log.event(f"complete: {periods:g} periods ({self.engine.steps} steps) in {wall / 60:.1f} min wall time; "
+                       f"mean capillary rise over the {'last period' if periods >= 1 else 'run'} "
+                       f"{rise * 1e3:.2f} mm ({rise / (2 * self.consts.radius):.1f} d)")
+        self.log.event(f"outputs: {', '.join(sorted(p.name for p in self.run_dir.glob('*.nc')))} and run.log in "
+                       f"{self.run_dir}")
+        self.log.event(f"next: python -m analysis.report {self.run_dir} --out {self.run_dir / 'report'}")
+        self.log.close()
 
 
 if __name__ == "__main__":

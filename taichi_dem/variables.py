@@ -25,6 +25,10 @@ FILES = {
     "profiles": ("period", {"r2": "radial bins"}),
     "snapshots": ("snapshot", {"particle": "particles.count"}),
 }
+# file -> its own global attributes (CF discrete sampling geometry of the tracers)
+FILE_ATTRS = {"tracers": {"featureType": "trajectory"}}
+# (file, variable) -> attributes beyond units and long_name
+VARIABLE_ATTRS = {("tracers", "tracer"): {"cf_role": "trajectory_id"}}
 
 
 @dataclass(frozen=True)

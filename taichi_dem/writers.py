@@ -13,7 +13,7 @@ os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
 import netCDF4  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .variables import DEFINITIONS, FILES, of_file  # noqa: E402
+from .variables import DEFINITIONS, FILE_ATTRS, FILES, VARIABLE_ATTRS, of_file  # noqa: E402
 
 
 class RecordFile:
@@ -35,11 +35,22 @@ class RecordFile:
                     var.units, var.long_name = v.units, v.long_name
                     if v.name in DEFINITIONS:
                         var.definition = DEFINITIONS[v.name]
+                    var.setncatts(VARIABLE_ATTRS.get((v.file, v.name), {}))
                 ds.setncatts(attrs)
 
     def __len__(self) -> int:
         with netCDF4.Dataset(self.path) as ds:
             return len(ds.dimensions[self.record_dim])
+
+    def read(self, name: str) -> np.ndarray:
+        with netCDF4.Dataset(self.path) as ds:
+            return np.asarray(ds[name][:])
+
+    def add_history(self, line: str) -> None:
+        """Append a line to the global ``history`` attribute (CF: one line per process)."""
+        with netCDF4.Dataset(self.path, "a") as ds:
+            old = ds.getncattr("history") if "history" in ds.ncattrs() else ""
+            ds.setncattr("history", f"{old}\n{line}" if old else line)
 
     def write_static(self, **values) -> None:
         with netCDF4.Dataset(self.path, "a") as ds:
@@ -85,5 +96,6 @@ class RecordFile:
 def open_outputs(run_dir: Path, n_tracers: int, n_bins: int, n_particles: int, attrs: dict) -> dict:
     """The run's four record files (created if absent), laid out by the variable table."""
     sizes = {"tracer": n_tracers, "r2": n_bins, "particle": n_particles}
-    return {file: RecordFile(run_dir / f"{file}.nc", record, {d: sizes[d] for d in fixed}, of_file(file), attrs)
+    return {file: RecordFile(run_dir / f"{file}.nc", record, {d: sizes[d] for d in fixed}, of_file(file),
+                             {**attrs, **FILE_ATTRS.get(file, {})})
             for file, (record, fixed) in FILES.items()}

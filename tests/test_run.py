@@ -11,6 +11,7 @@ import pytest
 import xarray as xr
 
 from taichi_dem.constants import derive
+from taichi_dem.rundir import read_history
 from taichi_dem.schema import schema_text
 from taichi_dem.spec import load_spec
 from taichi_dem.system import Geometry, walls
@@ -141,8 +142,11 @@ def test_kill9_then_resume_equals_uninterrupted(tiny_run, tmp_path):
     assert res.returncode == 2 and "--resume" in res.stderr  # not without --resume
     res = run_cli("--out", str(out), "--set", "vibration.periods=0.5", "--resume")
     assert res.returncode == 2 and "spec differs" in res.stderr  # a resume keeps its spec
+    versions = (out / "versions.json").read_text()
     res = run_cli("--out", str(out), "--set", PERIODS, "--resume")
     assert res.returncode == 0, res.stderr
+    assert [e["event"] for e in read_history(out)] == ["start", "resume"]  # appended, not rewritten
+    assert (out / "versions.json").read_text() == versions  # the start's code, kept
     a, b = read_all(tiny_run), read_all(out)
     assert a.keys() == b.keys()
     for key in a:
