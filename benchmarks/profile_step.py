@@ -40,7 +40,7 @@ def main(argv=None):
     every = args.repeats / max(1, eng.nlist.rebuilds - r0)
     # kernels that do not move the particles first; the kicks (which do) last
     parts = {
-        "forces": kernel_ms(lambda: eng.forces.compute(c.dt, eng.time), args.repeats),
+        "forces": kernel_ms(lambda: eng.forces.compute(c.dt, eng.time, *eng.phase(eng.time)), args.repeats),
         "rebuild": kernel_ms(eng.rebuild, max(10, args.repeats // 10)),
         "kicks_drift": kernel_ms(lambda: eng.integrator.kicks_drift(0.0, 2), args.repeats),
     }

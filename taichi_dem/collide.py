@@ -41,7 +41,10 @@ def main(argv=None) -> int:
         fail(f"--vn: must be a positive speed, got {args.vn}")
     with stdout_to_stderr():
         from . import backend
-        backend.init(spec.numerics.arch, spec.numerics.cpu_threads)
+        try:
+            backend.init(spec.numerics.arch, spec.numerics.cpu_threads)
+        except backend.BackendError as err:
+            fail(str(err))
         from .collision import collide
         result = collide(spec, args.partner, args.vn, args.vt, args.omega)
     if args.json:

@@ -13,7 +13,8 @@ One law covers the three starts:
   to A.
 
 Pure Python: the spec's checks and the host use it; walls.py evaluates the same law on the
-device from the same three numbers.
+device from the same numbers and the host's phase (``phase``: sin wt, cos wt), so the
+recorded tube position and the one the contacts see are the same to the bit.
 """
 
 import math
@@ -40,18 +41,23 @@ class Drive:
             return t / self.t_ramp, 1.0 / self.t_ramp
         return 1.0, 0.0
 
+    def phase(self, t: float) -> tuple[float, float]:
+        """(sin wt, cos wt): the device's wall motion takes these from the host."""
+        wt = self.omega * t
+        return math.sin(wt), math.cos(wt)
+
     def offset(self, t: float) -> float:
         """z displacement of the tube from its filling position at time t [m]."""
         e, _ = self._envelope(t)
-        wt = self.omega * t
-        return e * (self.a_sin * math.sin(wt) + self.a_cos * (1.0 - math.cos(wt)))
+        s, c = self.phase(t)
+        return e * (self.a_sin * s + self.a_cos * (1.0 - c))
 
     def velocity(self, t: float) -> float:
         """dz/dt of the tube at time t [m/s]."""
         e, de = self._envelope(t)
-        wt = self.omega * t
-        shape = self.a_sin * math.sin(wt) + self.a_cos * (1.0 - math.cos(wt))
-        return de * shape + e * self.omega * (self.a_sin * math.cos(wt) + self.a_cos * math.sin(wt))
+        s, c = self.phase(t)
+        shape = self.a_sin * s + self.a_cos * (1.0 - c)
+        return de * shape + e * self.omega * (self.a_sin * c + self.a_cos * s)
 
     @property
     def highest(self) -> float:

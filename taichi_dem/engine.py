@@ -9,6 +9,7 @@ from . import backend
 from .constants import Constants
 from .contact_law import ContactLaw
 from .domain import Domain
+from .drive import Drive
 from .forces import ForceField, inverse
 from .integrator import VelocityVerlet
 from .neighbors import NeighborList
@@ -46,8 +47,12 @@ class Engine:
         self.state = ParticleState(n)
         cell = 2.0 * consts.radius + skin
         self.domain = domain if isinstance(domain, Domain) else Domain(tuple(domain[0]), tuple(domain[1]))
+        on_cpu = backend.active_arch() == "cpu"
         if half_list is None:
-            half_list = backend.active_arch() == "cpu" and not all(self.domain.periodic)
+            half_list = on_cpu and not all(self.domain.periodic)
+        if half_list and not on_cpu:  # its slabs are dealt to CPU threads (forces.py)
+            raise ValueError(f"half_list: the slab scheme is the CPU's; on {backend.active_arch()} the engine "
+                             "gathers each particle's contacts (the full list)")
         capacity = capacity or self.DEFAULT_CAPACITY[half_list]
         self.law = law or ContactLaw()
         self.nlist = NeighborList(n, capacity, self.domain, cell, skin, self.state.serial, half=half_list,
@@ -57,6 +62,7 @@ class Engine:
         self.walls = Wall.field(shape=max(1, self.n_walls))
         self.wall_history = ti.Vector.field(self.law.history_width, ti.f64, (n, max(1, self.n_walls)))
         self.pp_friction = Friction.field(shape=())
+        self._omegas, self.omega = {}, 0.0  # drive angular frequency of each wall; the one clock
         self.forces = ForceField(self.state, self.nlist, self.walls, self.wall_kinds, self.law,
                                  self.pp_friction, self.wall_history)
         self.integrator = VelocityVerlet(self.state, self.nlist.x_ref, self.domain, self.forces)
@@ -79,7 +85,13 @@ class Engine:
         """Replace wall k by one of the same kind (the kinds are compiled into the kernels)."""
         if check_kind(wall) != self.wall_kinds[k]:
             raise ValueError(f"wall {k}: a {type(wall).__name__} cannot replace a wall of another kind")
-        self.walls[k] = wall.as_struct()
+        row = wall.as_struct()
+        self._omegas[k] = row["omega"]
+        moving = {w for w in self._omegas.values() if w != 0.0}
+        if len(moving) > 1:
+            raise ValueError(f"walls driven at different frequencies {sorted(moving)}: the engine has one drive clock")
+        self.omega = moving.pop() if moving else 0.0
+        self.walls[k] = row
 
     def set_state(self, x, v=None, w=None, radius=None, mass=None, inertia=None,
                   consts: Constants | None = None) -> None:
@@ -112,7 +124,11 @@ class Engine:
 
     def refresh_forces(self) -> None:
         """Evaluate the forces of the current state (after changing walls or constants)."""
-        self.integrator.forces_then_kicks(0.0, 0.0, self.time, 0, False)
+        self.integrator.forces_then_kicks(0.0, 0.0, self.time, *self.phase(self.time), 0, False)
+
+    def phase(self, t: float) -> tuple[float, float]:
+        """(sin wt, cos wt) of the walls' drive at time t, computed on the host."""
+        return Drive(omega=self.omega).phase(t)
 
     # -- stepping -----------------------------------------------------------------
     def step(self, nsteps: int = 1) -> None:
@@ -137,7 +153,8 @@ class Engine:
                 self._last_rebuild = self.steps
             self.time = self.steps * dt
             last = k == nsteps - 1  # the closing half kick only, or the next step's kick and drift
-            moved = self.integrator.forces_then_kicks(dt, inv_dt, self.time, 1 if last else 2, not last)
+            moved = self.integrator.forces_then_kicks(dt, inv_dt, self.time, *self.phase(self.time),
+                                                      1 if last else 2, not last)
 
     def field_bytes(self) -> dict[str, int]:
         """Bytes held in Taichi fields, by owner (particle state, neighbour list, walls)."""
@@ -183,6 +200,21 @@ class Engine:
         return turn_flipped(history, np.arange(self.n)[:, None], partner, ids[:, None], ids[partner],
                             self.law.history_signs)
 
+    def _fit_slots(self, count, partner, history):
+        """Saved contact slots fitted to this engine's capacity (a state saved by the other
+        force scheme, e.g. a CPU packing on a GPU, has another): padded, or cut where no
+        particle uses the slots cut."""
+        cap, saved = self.nlist.capacity, partner.shape[1]
+        if saved < cap:
+            pad = ((0, 0), (0, cap - saved))
+            return count, np.pad(partner, pad), np.pad(history, pad + ((0, 0),))
+        if saved > cap:
+            if count.max(initial=0) > cap:
+                raise ValueError(f"state has a particle with {count.max()} contact slots in use, this engine "
+                                 f"has {cap}: raise numerics.contact_capacity")
+            return count, np.ascontiguousarray(partner[:, :cap]), np.ascontiguousarray(history[:, :cap])
+        return count, partner, history
+
     def restore(self, st: dict) -> None:
         """Load a ``get_state`` dict exactly (no rebuild, no force evaluation)."""
         if st["x"].shape[0] != self.n:
@@ -196,9 +228,9 @@ class Engine:
         order = self.state.order
         where = self.state.where.to_numpy()
         self.state.set(**{k: st[k] for k in self.state.NAMES})
-        partner = where[st["contact_partner"][order]]
-        self.nlist.load(st["contact_count"][order], partner, self._orient(st["contact_history"][order], partner),
-                        st["x_ref"][order])
+        count, partner, history = self._fit_slots(st["contact_count"][order], where[st["contact_partner"][order]],
+                                                  st["contact_history"][order])
+        self.nlist.load(count, partner, self._orient(history, partner), st["x_ref"][order])
         self.wall_history.from_numpy(np.ascontiguousarray(st["wall_history"][order]))
         self.steps = int(st["steps"])
         self._last_rebuild = int(st["last_rebuild"])

@@ -43,21 +43,22 @@ class ForceField:
         cfg = ti.lang.impl.current_cfg()
         self.threads = max(1, cfg.cpu_max_num_threads) if cfg.arch in (ti.x64, ti.arm64) else 1
 
-    def compute(self, dt: float, time: float) -> None:
-        """Forces and torques of the current positions at ``time`` (dt: history increment),
-        as a kernel of its own (benchmarks/profile_step.py); the engine's steps and refreshes
-        run ``evaluate`` inside ``VelocityVerlet.forces_then_kicks``."""
-        self._compute(dt, inverse(dt), time)
+    def compute(self, dt: float, time: float, s: float, c: float) -> None:
+        """Forces and torques of the current positions at ``time`` (dt: history increment;
+        s, c: the drive's phase, Drive.phase), as a kernel of its own
+        (benchmarks/profile_step.py); the engine's steps and refreshes run ``evaluate``
+        inside ``VelocityVerlet.forces_then_kicks``."""
+        self._compute(dt, inverse(dt), time, s, c)
 
     @ti.kernel
-    def _compute(self, dt: ti.f64, inv_dt: ti.f64, time: ti.f64):
-        self.evaluate(dt, inv_dt, time)
+    def _compute(self, dt: ti.f64, inv_dt: ti.f64, time: ti.f64, s: ti.f64, c: ti.f64):
+        self.evaluate(dt, inv_dt, time, s, c)
 
     @ti.func
-    def evaluate(self, dt, inv_dt, time):
+    def evaluate(self, dt, inv_dt, time, s, c):
         """The force evaluation as parallel loops, for a kernel of this or another module
         (the integrator fuses it with the kicks: one kernel launch less per step)."""
-        self._walls_motion(time)
+        self._walls_motion(time, s, c)
         if ti.static(self.nlist.half):
             self._even_phase(dt, inv_dt)
             self._odd_phase(dt, inv_dt)
@@ -125,9 +126,9 @@ class ForceField:
         return j, f_i, t_i, t_j
 
     @ti.func
-    def _walls_motion(self, time):
+    def _walls_motion(self, time, s, c):
         for k in ti.static(range(self.n_walls)):  # once per step, before the particle loops
-            self.wall_dz[k], self.wall_vel[k] = wall_motion(self.walls[k], time)
+            self.wall_dz[k], self.wall_vel[k] = wall_motion(self.walls[k], time, s, c)
 
     # -- full list: gather ------------------------------------------------------------------
     @ti.func

@@ -31,11 +31,12 @@ class VelocityVerlet:
         return self._kicks(dt, kicks, True)
 
     @ti.kernel
-    def forces_then_kicks(self, dt: ti.f64, inv_dt: ti.f64, time: ti.f64, kicks: ti.i32, drift: ti.i32) -> ti.f64:
-        """Forces at ``time``, then ``kicks`` half kicks (0, 1 or 2) and, if ``drift``, the
-        drift: one kernel launch per step. Returns the max displacement since the last
-        rebuild (0 without drift)."""
-        self.forces.evaluate(dt, inv_dt, time)
+    def forces_then_kicks(self, dt: ti.f64, inv_dt: ti.f64, time: ti.f64, s: ti.f64, c: ti.f64, kicks: ti.i32,
+                          drift: ti.i32) -> ti.f64:
+        """Forces at ``time`` (s, c: the drive's phase then), then ``kicks`` half kicks (0,
+        1 or 2) and, if ``drift``, the drift: one kernel launch per step. Returns the max
+        displacement since the last rebuild (0 without drift)."""
+        self.forces.evaluate(dt, inv_dt, time, s, c)
         return self._kicks(dt, kicks, drift)
 
     @ti.func

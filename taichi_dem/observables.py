@@ -83,7 +83,17 @@ class Observer:
                 if (ti.static(nl.half) or j > i) and min_image(x[j] - x[i], nl.period).norm() < radius[i] + radius[j]:
                     touching += 1
             ti.atomic_add(self.contacts[None], touching)
-        for b in range(nblock):  # the rest by blocks of particles, each summed in slot order
+        for i in range(st.n):  # the counts, a particle each (no atomics inside a long inner loop:
+            p = x[i]           # Taichi 1.7's Vulkan code loses them there)
+            r, kz = self._place(p)
+            if r < r_in:
+                ti.atomic_add(self.hist_in[kz], 1)
+                if p[2] >= tube_lo:
+                    ti.atomic_add(self.tube_count[None], 1)
+                    ti.atomic_add(self.prof_count[self._bin(r)], 1)
+            elif r > r_out:
+                ti.atomic_add(self.hist_out[kz], 1)
+        for b in range(nblock):  # the float sums by blocks of particles, each summed in slot order
             ke, vz = 0.0, 0.0
             for q in range(nbins):
                 self.block_profile[b, q] = 0.0
@@ -91,18 +101,10 @@ class Observer:
                 p = x[i]
                 vi = v[i]
                 ke += 0.5 * mass[i] * vi.norm_sqr() + 0.5 * inertia[i] * w[i].norm_sqr()
-                r = ti.sqrt(p[0] * p[0] + p[1] * p[1])
-                kz = ti.min(ti.max(ti.cast(ti.floor((p[2] - self.z0) / self.dz), ti.i32), 0), self.nz - 1)
-                if r < r_in:
-                    ti.atomic_add(self.hist_in[kz], 1)
-                    if p[2] >= tube_lo:
-                        ti.atomic_add(self.tube_count[None], 1)
-                        vz += vi[2]
-                        m = ti.min(ti.cast(ti.floor(r / self.r_max * nbins), ti.i32), nbins - 1)
-                        self.block_profile[b, m] += vi[2]
-                        ti.atomic_add(self.prof_count[m], 1)
-                elif r > r_out:
-                    ti.atomic_add(self.hist_out[kz], 1)
+                r, _ = self._place(p)
+                if r < r_in and p[2] >= tube_lo:
+                    vz += vi[2]
+                    self.block_profile[b, self._bin(r)] += vi[2]
             self.block_sums[b] = ti.Vector([ke, vz])
         ti.loop_config(serialize=True)  # the blocks' sums in block order: reproducible bits
         for b in range(nblock):
@@ -112,6 +114,18 @@ class Observer:
                 self.prof_sum[q] += self.block_profile[b, q]
         self.sums[ti.static(SUMS["contacts"])] = ti.cast(self.contacts[None], ti.f64)
         self.sums[ti.static(SUMS["tube_particles"])] = ti.cast(self.tube_count[None], ti.f64)
+
+    @ti.func
+    def _place(self, p):
+        """(distance from the axis, z-histogram bin) of a position."""
+        r = ti.sqrt(p[0] * p[0] + p[1] * p[1])
+        kz = ti.min(ti.max(ti.cast(ti.floor((p[2] - self.z0) / self.dz), ti.i32), 0), self.nz - 1)
+        return r, kz
+
+    @ti.func
+    def _bin(self, r):
+        """The radial-profile bin of a particle in the tube at distance r from the axis."""
+        return ti.min(ti.cast(ti.floor(r / self.r_max * self.nbins), ti.i32), self.nbins - 1)
 
     def set_tracers(self, ids: np.ndarray) -> None:
         """Particle ids to gather (a negative id gathers particle 0; the caller masks it).

@@ -39,7 +39,8 @@ def parse(argv):
                     (2, "bad input: the spec, a --set override, or the run directory (nothing was written)")])
     add_spec_arguments(p)
     p.add_argument("--out", type=Path, help="run directory (default runs/<spec name>)")
-    p.add_argument("--arch", choices=("cpu", "gpu", "auto"), help="backend (default: numerics.arch)")
+    p.add_argument("--arch", choices=("cpu", "cuda", "vulkan", "gpu", "auto"),
+                   help="backend (default: numerics.arch): gpu = CUDA, else a Vulkan GPU; auto = a GPU, else the CPU")
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
     p.add_argument("--extend", type=float, metavar="PERIODS",
                    help="continue a complete run (same spec but vibration.periods) to PERIODS periods in all; "
@@ -109,6 +110,12 @@ def main(argv=None) -> int:
         spec.require_system()
     except SpecError as err:
         fail(f"{args.spec}: {err}")
+    from . import backend
+
+    try:
+        backend.choose(args.arch or spec.numerics.arch)
+    except backend.BackendError as err:
+        fail(str(err))
     run_dir = args.out or Path("runs") / spec.name
     extend = args.extend is not None
     if extend and (args.resume or args.force):
@@ -143,9 +150,11 @@ def execute(spec, run_dir: Path, event: str, args) -> int:
     device = backend.init(args.arch or spec.numerics.arch, args.threads or spec.numerics.cpu_threads)
     write_json(run_dir / "spec.json", spec.model_dump(mode="json"))
     if event == "start":
-        write_json(run_dir / "versions.json", {**versions(), "device": device})
-    entry = append_history(run_dir, event, backend=device, periods=spec.vibration.periods)
-    log.event(f"{event}: {spec.name} on {device}, {spec.vibration.periods:g} periods, into {run_dir}")
+        write_json(run_dir / "versions.json", {**versions(), "device": device, "device_name": backend.device_name()})
+    entry = append_history(run_dir, event, backend=device, device_name=backend.device_name(),
+                           periods=spec.vibration.periods)
+    log.event(f"{event}: {spec.name} on {device} ({backend.device_name()}), {spec.vibration.periods:g} periods, "
+              f"into {run_dir}")
     write_status(run_dir, "running", device=device, phase="filling")
     run = None
     try:

@@ -112,7 +112,11 @@ class Numerics(_Strict):
         description="neighbour/contact slots per particle; default 12 for the CPU's half list (settled "
                     "beds used at most 9) and 16 for the GPU's full list (at most 12)",
     )
-    arch: Literal["cpu", "gpu", "auto"] = Field(default="cpu", description="Taichi backend")
+    arch: Literal["cpu", "cuda", "vulkan", "gpu", "auto"] = Field(
+        default="cpu",
+        description="Taichi backend: cpu, cuda, vulkan (any Vulkan device, a software driver too), gpu (CUDA, "
+                    "else a Vulkan GPU), auto (a GPU if there is one, else the CPU); a GPU backend that is not "
+                    "there is an error")
     cpu_threads: int | None = Field(default=None, ge=1, description="CPU threads (None: all)")
     precision: Literal["float64"] = Field(
         default="float64",

@@ -192,13 +192,14 @@ def check_kind(wall) -> int:
 
 
 @ti.func
-def wall_motion(wall: ti.template(), t: ti.f64):
-    """(z offset, velocity) of a wall at time t by the law of taichi_dem/drive.py; the same
-    for every particle, so the force kernel evaluates it once per step."""
+def wall_motion(wall: ti.template(), t: ti.f64, s: ti.f64, c: ti.f64):
+    """(z offset, velocity) of a wall at time t by the law of taichi_dem/drive.py, given the
+    drive's phase s = sin(wt), c = cos(wt) from the host (Drive.phase: one sine for the host's
+    records and the device's contacts; a Vulkan device has no float64 sine). The same for
+    every particle, so the force kernel evaluates it once per step."""
     e, de = 1.0, 0.0
     if wall.t_ramp > 0.0 and t < wall.t_ramp:
         e, de = t / wall.t_ramp, 1.0 / wall.t_ramp
-    s, c = ti.sin(wall.omega * t), ti.cos(wall.omega * t)
     shape = wall.amp * s + wall.amp_cos * (1.0 - c)
     dz = e * shape
     vel = wall.velocity + vec3(0.0, 0.0, de * shape + e * wall.omega * (wall.amp * c + wall.amp_cos * s))

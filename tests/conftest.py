@@ -15,7 +15,10 @@ ROOT = Path(__file__).resolve().parents[1]
 REGISTRY = ROOT / "registry"
 PAPER = REGISTRY / "paper_baseline.json"
 
-backend.init("cpu", cpu_threads=2)
+# the backend of this test session: the CPU, or (TAICHI_DEM_TEST_ARCH=vulkan) the GPU scheme on
+# Vulkan for the tests marked gpu_scheme (tests/test_vulkan.py runs them in a subprocess)
+TEST_ARCH = os.environ.get("TAICHI_DEM_TEST_ARCH", "cpu")
+backend.init(TEST_ARCH, cpu_threads=2)
 
 
 @pytest.fixture

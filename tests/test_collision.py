@@ -9,6 +9,8 @@ from taichi_dem.constants import derive
 
 from conftest import spec_with
 
+pytestmark = pytest.mark.gpu_scheme  # also run on Vulkan (tests/test_vulkan.py)
+
 SPEEDS = (0.01, 0.03, 0.1, 0.3, 1.0, 2.0, 3.0)
 
 

@@ -64,16 +64,18 @@ def test_the_device_moves_the_tube_by_the_hosts_law(start):
     times = np.linspace(0.0, 5.0 / F, 101)
     wall = Wall.field(shape=1)
     wall[0] = AnnulusWall((0.0, 0.0), 4e-3, 4.6e-3, 0.0, 0.1, 0.5, 0.1, drive=d).as_struct()
-    t_in = ti.field(ti.f64, times.size)
+    t_in, s_in, c_in = (ti.field(ti.f64, times.size) for _ in range(3))
     dz, vz = ti.field(ti.f64, times.size), ti.field(ti.f64, times.size)
     t_in.from_numpy(times)
+    s_in.from_numpy(np.array([d.phase(t)[0] for t in times]))
+    c_in.from_numpy(np.array([d.phase(t)[1] for t in times]))
 
     @ti.kernel
     def motion():
         for k in range(times.size):
-            a, v = wall_motion(wall[0], t_in[k])
+            a, v = wall_motion(wall[0], t_in[k], s_in[k], c_in[k])
             dz[k], vz[k] = a, v[2]
 
-    motion()
-    np.testing.assert_allclose(dz.to_numpy(), [d.offset(t) for t in times], rtol=0, atol=1e-15)
-    np.testing.assert_allclose(vz.to_numpy(), [d.velocity(t) for t in times], rtol=0, atol=1e-13)
+    motion()  # the same law from the same phase: the same bits
+    np.testing.assert_array_equal(dz.to_numpy(), [d.offset(t) for t in times])
+    np.testing.assert_array_equal(vz.to_numpy(), [d.velocity(t) for t in times])

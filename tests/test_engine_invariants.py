@@ -39,6 +39,7 @@ def make_engine(c, domain, **kw):
     return Engine(c, N, domain, box_walls(c, *domain), skin=0.1 * 2 * c.radius, capacity=24, **kw)
 
 
+@pytest.mark.gpu_scheme
 def test_history_survives_rebuilds():
     c = derive(spec_with())  # a bed under gravity in a tight box: contacts persist
     x, v, w, dom = dense_cluster(c, seed=1, speed=0.1, box=4.5)
@@ -55,6 +56,7 @@ def test_history_survives_rebuilds():
         np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-18)
 
 
+@pytest.mark.gpu_scheme
 def test_momentum_conserved_without_gravity():
     c = derive(spec_with("gravity=0"))
     x, v, w, dom = dense_cluster(c, seed=2, speed=0.2)
@@ -71,6 +73,7 @@ def test_momentum_conserved_without_gravity():
     assert (eng.get_state()["contact_count"] > 0).any()
 
 
+@pytest.mark.gpu_scheme
 def test_same_spec_same_seed_bitwise_identical():
     c = derive(spec_with())
     states = []
