@@ -48,7 +48,8 @@ def parse(argv):
     p.add_argument("--force", action="store_true", help="overwrite an existing run directory")
     p.add_argument("--cache", type=Path, help="filling cache (default $TAICHI_DEM_CACHE or ~/.cache/taichi_dem)")
     p.add_argument("--threads", type=int, help="CPU threads (default: numerics.cpu_threads, else all cores)")
-    p.add_argument("-q", "--quiet", action="store_true", help="errors only on stderr (run.log keeps every event)")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar or progress lines: errors only on stderr (run.log keeps every event)")
     p.add_argument("-v", "--verbose", action="store_true", help="every progress update as a line of its own")
     return p.parse_args(argv)
 

@@ -121,7 +121,8 @@ def test_dispatcher_usage_unknown_and_unavailable_commands(capsys):
 
 
 def test_partner_and_quiet_explained():
-    cases = (("taichi_dem.collide", "--partner", "wall"), ("taichi_dem.run", "--quiet", "progress"),
+    cases = (("taichi_dem.collide", "--partner", "wall"), ("taichi_dem.run", "-q", "progress"),
+             ("taichi_dem.run", "-v", "progress"),
              ("taichi_dem.sweep", "--quiet", "progress"))
     for module, option, words in cases:
         assert words in help_entries(python_m(module, "--help").stdout, "options:")[option], (module, option)
