@@ -1,7 +1,8 @@
-"""One prepared device check: correctness of the CUDA backend against the CPU's numbers,
-then GPU throughput on the vibrated paper system.
+"""One prepared device check: correctness of a GPU backend (CUDA or Vulkan) against the
+exact collision integral, then its throughput on the vibrated paper system, at both
+precisions (numerics.precision float64 and mixed).
 
-    python benchmarks/gpu_check.py [--arch gpu] [--steps 2000] [--n 200000]
+    python benchmarks/gpu_check.py [--arch gpu|cuda|vulkan] [--precision both] [--steps 2000] [--n 200000]
 
 1. Single impacts through the engine's kernels (taichi_dem.collision) on this backend,
    compared with the exact collision integral (scipy, no engine): restitution at
@@ -10,7 +11,8 @@ then GPU throughput on the vibrated paper system.
    particle-steps/s over ``--steps`` steps (ti.sync() before the clock stops), the
    neighbour rebuilds among them, and the cost of one rebuild and of one observables
    sample (a run takes ``output.samples_per_period`` samples per period).
-Prints one JSON line; record it in benchmarks/RESULTS.md with the card's name.
+Prints one JSON line per precision (with the device's name and the bytes per particle);
+record them in benchmarks/RESULTS.md.
 """
 
 import argparse
@@ -22,22 +24,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def main(argv=None):
-    p = argparse.ArgumentParser()
-    p.add_argument("--arch", default="gpu")
-    p.add_argument("--steps", type=int, default=2000)
-    p.add_argument("--n", type=int)
-    args = p.parse_args(argv)
-    from taichi_dem import backend
-    used = backend.init(args.arch)
+def check(spec, args, used, precision):
+    """One precision: restitution against the exact integral, then the paper system's throughput."""
     import taichi as ti
 
     from taichi_dem import theory
     from taichi_dem.collision import collide
     from taichi_dem.constants import derive
-    from taichi_dem.spec import load_spec
 
-    spec = load_spec(ROOT / "registry" / "paper_baseline.json")
+    spec = spec.model_copy(update={"numerics": spec.numerics.model_copy(update={"precision": precision})})
     c = derive(spec)
     worst = 0.0
     for partner, rho, m_eff in (("particle", c.rho_pp, c.mass / 2), ("wall", c.rho_pw, c.mass)):
@@ -64,18 +59,40 @@ def main(argv=None):
     rebuilds = eng.nlist.rebuilds - r0
 
     geo = Geometry.of(spec)
-    obs = Observer(eng, geo, c.radius, spec.output.profile_bins)
+    obs = Observer(eng, geo, c.radius, spec.profile_bin_count())
     sample_ms = kernel_ms(lambda: obs.sample(geo.tube_z_lo), 3)
     rebuild_ms = kernel_ms(eng.rebuild, 3)
     n = spec.particles.count
     steps_per_period = 1.0 / spec.vibration.frequency / c.dt
     run_steps = spec.vibration.periods * steps_per_period
     run_s = run_steps / rate + spec.vibration.periods * spec.output.samples_per_period * sample_ms / 1e3
-    print(json.dumps({"backend": used, "restitution_worst_rel_error": float(worst),
-                      "restitution_ok": bool(worst < 5e-3),
-                      "particles": n, "steps_per_s": rate, "particle_steps_per_s": rate * n,
-                      "rebuilds_in_timed_steps": rebuilds, "rebuild_ms": rebuild_ms, "sample_ms": sample_ms,
-                      "paper_run_minutes": run_s / 60}))
+    return {"backend": used, "device": backend_device(), "precision": precision,
+            "restitution_worst_rel_error": float(worst), "restitution_ok": bool(worst < 5e-3),
+            "particles": n, "bytes_per_particle": sum(eng.field_bytes().values()) / n,
+            "steps_per_s": rate, "particle_steps_per_s": rate * n, "rebuilds_in_timed_steps": rebuilds,
+            "rebuild_ms": rebuild_ms, "sample_ms": sample_ms, "paper_run_minutes": run_s / 60}
+
+
+def backend_device():
+    from taichi_dem import backend
+
+    return backend.device_name()
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser()
+    p.add_argument("--arch", default="gpu", help="cpu, cuda, vulkan, gpu (CUDA, else a Vulkan GPU), auto")
+    p.add_argument("--precision", default="both", choices=("float64", "mixed", "both"))
+    p.add_argument("--steps", type=int, default=2000)
+    p.add_argument("--n", type=int)
+    args = p.parse_args(argv)
+    from taichi_dem import backend
+    used = backend.init(args.arch)
+    from taichi_dem.spec import load_spec
+
+    spec = load_spec(ROOT / "registry" / "paper_baseline.json")
+    for precision in (("float64", "mixed") if args.precision == "both" else (args.precision,)):
+        print(json.dumps(check(spec, args, used, precision)), flush=True)
 
 
 if __name__ == "__main__":

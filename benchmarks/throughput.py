@@ -1,6 +1,7 @@
 """Throughput of a settled dense bed of paper particles on one backend.
 
     python benchmarks/throughput.py [--n 20000] [--steps 1000] [--repeats 3] [--arch cpu]
+                                    [--precision float64|mixed]
 
 Builds an FCC bed of n particles (docs/MODEL.md §5 material, dt = t_col/30) in a square box
 of plane walls, settles it under gravity, then times blocks of steps. Prints a table and
@@ -43,7 +44,8 @@ def build_bed(n, spec, consts, side_d=BOX_SIDE_D):
              PlaneWall((0, 0, 0), (1, 0, 0), mu_s, mu_r), PlaneWall((side, 0, 0), (-1, 0, 0), mu_s, mu_r),
              PlaneWall((0, 0, 0), (0, 1, 0), mu_s, mu_r), PlaneWall((0, side, 0), (0, -1, 0), mu_s, mu_r)]
     eng = Engine(consts, n, ([-d, -d, -d], [side + d, side + d, top + 2 * d]), walls,
-                 skin=spec.numerics.skin_fraction * d, capacity=spec.numerics.contact_capacity)
+                 skin=spec.numerics.skin_fraction * d, capacity=spec.numerics.contact_capacity,
+                 precision=spec.numerics.precision)
     eng.set_state(x, consts=consts)
     return eng
 
@@ -80,6 +82,7 @@ def main(argv=None):
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--arch", default="cpu")
     parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--precision", default="float64", choices=("float64", "mixed"))
     args = parser.parse_args(argv)
 
     from taichi_dem import backend
@@ -87,7 +90,7 @@ def main(argv=None):
     from taichi_dem.constants import derive
     from taichi_dem.spec import load_spec
 
-    spec = load_spec(ROOT / "registry" / "paper_baseline.json")
+    spec = load_spec(ROOT / "registry" / "paper_baseline.json", [f"numerics.precision={args.precision}"])
     consts = derive(spec)
     eng = build_bed(args.n, spec, consts)
     t0 = time.perf_counter()
@@ -109,7 +112,8 @@ def main(argv=None):
     result = {"n": args.n, "backend": used, "threads": args.threads, "steps": args.steps,
               "steps_per_s": med, "particle_steps_per_s": med * args.n,
               "neighbours_per_particle": float(np.mean(counts)), "settle_seconds": settle_s,
-              "kinetic_energy_J": float(ke)}
+              "kinetic_energy_J": float(ke), "precision": args.precision,
+              "bytes_per_particle": sum(eng.field_bytes().values()) / args.n}
     print(f"{'particles':>10} {'backend':>8} {'steps/s':>10} {'M p-steps/s':>12} {'nbrs/p':>7}")
     print(f"{args.n:>10} {used:>8} {med:>10.1f} {med * args.n / 1e6:>12.2f} {np.mean(counts):>7.2f}")
     print(json.dumps(result))

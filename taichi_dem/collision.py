@@ -24,14 +24,16 @@ _ENGINES: dict = {}
 
 def _engine(partner: str, spec: RunSpec, consts: Constants) -> Engine:
     r = consts.radius
-    key = (partner, r, spec.numerics.contact_capacity, tuple(spec.contact.model_dump().items()))
+    key = (partner, r, spec.numerics.contact_capacity, spec.numerics.precision,
+           tuple(spec.contact.model_dump().items()))
     if key not in _ENGINES:
         n = 2 if partner == "particle" else 1
         walls = [PlaneWall((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), consts.mu_s_pw, consts.mu_r_pw)] \
             if partner == "wall" else []
         _ENGINES[key] = Engine(consts, n, ([-200 * r] * 2 + [-10 * r], [200 * r] * 2 + [10 * r]),
                                walls, skin=spec.numerics.skin_fraction * 2 * r,
-                               capacity=spec.numerics.contact_capacity, law=ContactLaw.of(spec))
+                               capacity=spec.numerics.contact_capacity, law=ContactLaw.of(spec),
+                               precision=spec.numerics.precision)
     eng = _ENGINES[key]
     eng.set_constants(consts)
     if partner == "wall":

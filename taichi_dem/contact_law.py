@@ -9,6 +9,7 @@ swap of the partners are ``history_signs``.
 import taichi as ti
 
 from .contact_models import KINDS, MODELS
+from .types import real as precision_type
 from .types import vec3, vector
 
 
@@ -17,7 +18,7 @@ class ContactLaw:
     """The law of a spec's ``contact`` section (sub-model names), with its parameter struct."""
 
     def __init__(self, normal="hertz", damping="viscoelastic", tangential="history",
-                 rolling="constant_torque"):
+                 rolling="constant_torque", real=ti.f64):
         names = dict(normal=normal, damping=damping, tangential=tangential, rolling=rolling)
         for kind in KINDS:
             if names[kind] not in MODELS[kind]:
@@ -32,13 +33,14 @@ class ContactLaw:
         self.rolling_width = len(self.rolling.history)
         self.history_signs = tuple(self.tangential.history) + tuple(self.rolling.history)
         self.history_width = len(self.history_signs)
-        self.history_type = vector(self.history_width)
+        self.real = real  # the stored history's type (numerics.precision); the law computes in float64
+        self.history_type = vector(self.history_width, real)
         self.params = ti.types.struct(**{name: ti.f64 for name in self.coefficients}).field(shape=())
 
     @classmethod
     def of(cls, spec) -> "ContactLaw":
         c = spec.contact
-        return cls(c.normal, c.damping, c.tangential, c.rolling)
+        return cls(c.normal, c.damping, c.tangential, c.rolling, precision_type(spec.numerics.precision))
 
     def set_constants(self, consts) -> None:
         """The coefficients from a ``Constants`` (constants.py derives every one)."""
@@ -63,15 +65,15 @@ class ContactLaw:
         delta_dot = -vc.dot(en)
         fn = ti.max(0.0, fn_elastic + self.damping.force(p, k_n, delta_dot))  # never attractive
         tw, rw = ti.static(self.tangential_width, self.rolling_width)
-        new = hist
-        ft, mr = vec3(0.0), vec3(0.0)
+        # the updated history in float64 (the caller stores it in the history's type)
         if ti.static(rw == 0):
-            ft, new = self.tangential.force(p, en, vc, root, fn, mu_s, hist, dt)
+            ft, xi = self.tangential.force(p, en, vc, root, fn, mu_s, hist, dt)
             mr, _ = self.rolling.torque(p, en, w_rel, fn_elastic, k_n, r_eff, i_eff, mu_r, hist, dt, inv_dt)
+            return -fn * en, ft, mr, xi
         else:
             ft, xi = self.tangential.force(p, en, vc, root, fn, mu_s, self._part(hist, 0, tw), dt)
             mr, roll = self.rolling.torque(p, en, w_rel, fn_elastic, k_n, r_eff, i_eff, mu_r,
                                            self._part(hist, tw, rw), dt, inv_dt)
             new = ti.Vector([xi[c] for c in ti.static(range(tw))] + [roll[c] for c in ti.static(range(rw))],
                             dt=ti.f64)
-        return -fn * en, ft, mr, new
+            return -fn * en, ft, mr, new

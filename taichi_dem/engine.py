@@ -16,6 +16,7 @@ from .neighbors import NeighborList
 from .pairs import turn_flipped
 from .reorder import MemoryOrder
 from .state import ParticleState
+from .types import clear, load, real
 from .walls import Wall, check_kind
 
 Friction = ti.types.struct(mu_s=ti.f64, mu_r=ti.f64)
@@ -29,7 +30,9 @@ class Engine:
     ``half_list`` picks the force scheme (forces.py): each pair evaluated once and scattered
     by slabs (the default on the CPU), or gathered by both partners (the default on a GPU,
     and wherever no axis is open for slabs). ``law`` is the contact law (contact_law.py;
-    default: the paper's sub-models).
+    default: the paper's sub-models). ``precision`` (numerics.precision, default the law's):
+    'float64', or 'mixed' (velocities, forces, torques and contact history in float32;
+    positions, radii, masses and inertias in float64; arithmetic in float64).
     """
 
     # contact slots per particle when none are asked for: a half list holds each pair once
@@ -37,14 +40,17 @@ class Engine:
 
     def __init__(self, consts: Constants, n: int, domain, walls=(), *, skin: float,
                  capacity: int | None = None, rebuild_every: int | None = None, half_list: bool | None = None,
-                 law: ContactLaw | None = None):
+                 law: ContactLaw | None = None, precision: str | None = None):
         self.n = n
         self.skin = skin
         self.rebuild_every = rebuild_every
         self.dt = consts.dt
         self.time = 0.0
         self.steps = 0
-        self.state = ParticleState(n)
+        self.law = law or ContactLaw(real=real(precision or "float64"))
+        if precision is not None and self.law.real != real(precision):
+            raise ValueError(f"precision {precision}: the contact law keeps its history in {self.law.real}")
+        self.state = ParticleState(n, self.law.real)
         cell = 2.0 * consts.radius + skin
         self.domain = domain if isinstance(domain, Domain) else Domain(tuple(domain[0]), tuple(domain[1]))
         on_cpu = backend.active_arch() == "cpu"
@@ -54,13 +60,12 @@ class Engine:
             raise ValueError(f"half_list: the slab scheme is the CPU's; on {backend.active_arch()} the engine "
                              "gathers each particle's contacts (the full list)")
         capacity = capacity or self.DEFAULT_CAPACITY[half_list]
-        self.law = law or ContactLaw()
         self.nlist = NeighborList(n, capacity, self.domain, cell, skin, self.state.serial, half=half_list,
-                                  history_width=self.law.history_width)
+                                  history_width=self.law.history_width, history_dtype=self.law.real)
         self.wall_kinds = tuple(check_kind(w) for w in walls)  # compiled in: an unknown kind fails here
         self.n_walls = len(walls)
         self.walls = Wall.field(shape=max(1, self.n_walls))
-        self.wall_history = ti.Vector.field(self.law.history_width, ti.f64, (n, max(1, self.n_walls)))
+        self.wall_history = ti.Vector.field(self.law.history_width, self.law.real, (n, max(1, self.n_walls)))
         self.pp_friction = Friction.field(shape=())
         self._omegas, self.omega = {}, 0.0  # drive angular frequency of each wall; the one clock
         self.forces = ForceField(self.state, self.nlist, self.walls, self.wall_kinds, self.law,
@@ -107,7 +112,7 @@ class Engine:
         self.state.set(x=self.domain.wrap(x), v=zeros if v is None else v, w=zeros if w is None else w,
                        f=zeros, t=zeros, radius=radius, mass=mass, inertia=inertia)
         self.nlist.clear_history()
-        self.wall_history.fill(0.0)
+        clear(self.wall_history)
         self.time = 0.0
         self.steps = 0
         self.rebuild()
@@ -231,7 +236,7 @@ class Engine:
         count, partner, history = self._fit_slots(st["contact_count"][order], where[st["contact_partner"][order]],
                                                   st["contact_history"][order])
         self.nlist.load(count, partner, self._orient(history, partner), st["x_ref"][order])
-        self.wall_history.from_numpy(np.ascontiguousarray(st["wall_history"][order]))
+        load(self.wall_history, st["wall_history"][order])
         self.steps = int(st["steps"])
         self._last_rebuild = int(st["last_rebuild"])
         self.time = self.steps * self.dt

@@ -50,7 +50,8 @@ def cache_key(spec) -> str:
     data = spec.model_dump(mode="json")
     keep = {k: data[k] for k in ("particles", "material", "friction", "contact", "silo", "tube", "filling",
                                      "gravity")}
-    keep["numerics"] = {k: data["numerics"][k] for k in ("dt_fraction", "skin_fraction", "contact_capacity", "seed")}
+    keep["numerics"] = {k: data["numerics"][k] for k in ("dt_fraction", "skin_fraction", "contact_capacity", "seed",
+                                                             "precision")}
     keep["periodic_lateral"] = data["controls"]["periodic_lateral"]
     keep["fill_format"] = FILL_FORMAT
     keep["code_version"] = __version__  # a packing made by another version of the code is not reused

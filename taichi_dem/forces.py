@@ -81,7 +81,7 @@ class ForceField:
                 fn, ft, mr, xi = self.law.force(
                     en, delta, vc, w[i], ri, inertia, self.wall_history[i, k],
                     self.walls[k].mu_s, self.walls[k].mu_r, dt, inv_dt)
-                self.wall_history[i, k] = xi
+                self.wall_history[i, k] = ti.cast(xi, self.law.real)
                 force += fn + ft
                 torque += (ri * en).cross(ft) + mr
             elif self.wall_history[i, k].norm_sqr() > 0.0:  # contact open: history deleted
@@ -115,7 +115,7 @@ class ForceField:
             fn, ft, mr, xi = self.law.force(
                 en, delta, vc, w[a] - w[b], r_eff, i_eff, history[i, s],
                 self.pp_friction[None].mu_s, self.pp_friction[None].mu_r, dt, inv_dt)
-            history[i, s] = xi
+            history[i, s] = ti.cast(xi, self.law.real)
             f_i = sign * (fn + ft)
             # lever arm of particle p toward the contact point: R_p (sign_p en) × (sign_p ft)
             arm = en.cross(ft)
@@ -140,8 +140,8 @@ class ForceField:
                 _j, f_i, t_i, _t_j = self._pair(i, s, dt, inv_dt)
                 force += f_i
                 torque += t_i
-            self.state.f[i] = force
-            self.state.t[i] = torque
+            self.state.f[i] = ti.cast(force, self.state.real)
+            self.state.t[i] = ti.cast(torque, self.state.real)
 
     # -- half list: slabs -------------------------------------------------------------------
     # Taichi 1.7's CPU backend cuts a parallel loop into blocks of CPU_BLOCK iterations
@@ -180,10 +180,10 @@ class ForceField:
                 j, f_i, t_i, t_j = self._pair(i, s, dt, inv_dt)
                 force += f_i
                 torque += t_i
-                f[j] = f[j] - f_i  # plain load and store: no other slab writes j now
-                t[j] = t[j] + t_j
-            f[i] = f[i] + force
-            t[i] = t[i] + torque
+                f[j] = ti.cast(f[j] - f_i, self.state.real)  # plain load and store: no other slab writes j now
+                t[j] = ti.cast(t[j] + t_j, self.state.real)
+            f[i] = ti.cast(f[i] + force, self.state.real)
+            t[i] = ti.cast(t[i] + torque, self.state.real)
 
     @ti.func
     def _even_phase(self, dt, inv_dt):
@@ -199,7 +199,9 @@ class ForceField:
                 _, last = self._slab_range(ti.min(slab + 1, self.nlist.n_slabs - 1))
                 for m in range(first, last):
                     i = self.nlist.cell_particles[m]
-                    self.state.f[i], self.state.t[i] = self._body(i, dt, inv_dt)
+                    force, torque = self._body(i, dt, inv_dt)
+                    self.state.f[i] = ti.cast(force, self.state.real)
+                    self.state.t[i] = ti.cast(torque, self.state.real)
                 self._slab_pairs(slab, dt, inv_dt)
 
     @ti.func

@@ -48,9 +48,9 @@ class VelocityVerlet:
         for i in range(self.state.n):
             hv = (0.5 * dt / mass[i]) * f[i]
             hw = (0.5 * dt / inertia[i]) * t[i]
-            for _ in range(kicks):
-                v[i] += hv
-                w[i] += hw
+            for _ in range(kicks):  # in float64, stored in the state's type
+                v[i] = ti.cast(v[i] + hv, self.state.real)
+                w[i] = ti.cast(w[i] + hw, self.state.real)
             if drift:
                 x[i] = wrap_position(x[i] + dt * v[i], self.lo, self.period)
                 r = min_image(x[i] - x_ref[i], self.period).norm_sqr()

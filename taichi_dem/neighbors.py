@@ -27,7 +27,7 @@ import numpy as np
 import taichi as ti
 
 from .domain import min_image
-from .types import vec3
+from .types import clear, load, vec3
 
 
 class ContactOverflowError(RuntimeError):
@@ -43,9 +43,9 @@ class NeighborList:
     MAX_CELLS = 50_000_000
 
     def __init__(self, n: int, capacity: int, domain, cell_size: float, skin: float, serial: bool = False,
-                 half: bool = False, history_width: int = 3):
+                 half: bool = False, history_width: int = 3, history_dtype=ti.f64):
         self.n, self.capacity, self.skin, self.serial = n, capacity, skin, serial
-        self.history_type = ti.types.vector(history_width, ti.f64)
+        self.history_type = ti.types.vector(history_width, history_dtype)
         self.domain = domain
         self.lo = np.asarray(domain.lo, dtype=np.float64)
         extent = np.asarray(domain.hi, dtype=np.float64) - self.lo
@@ -84,10 +84,10 @@ class NeighborList:
         self.cell_particles = ti.field(ti.i32, n)
         self.count = ti.field(ti.i32, n)  # active slots per particle
         self.partner = ti.field(ti.i32, (n, capacity))
-        self.history = ti.Vector.field(history_width, ti.f64, (n, capacity))  # per slot, canonical orientation
+        self.history = ti.Vector.field(history_width, history_dtype, (n, capacity))  # per slot, canonical orientation
         self.old_count = ti.field(ti.i32, n)
         self.old_partner = ti.field(ti.i32, (n, capacity))
-        self.old_history = ti.Vector.field(history_width, ti.f64, (n, capacity))
+        self.old_history = ti.Vector.field(history_width, history_dtype, (n, capacity))
         self.x_ref = ti.Vector.field(3, ti.f64, n)  # positions at the last rebuild
         self.max_candidates = ti.field(ti.i32, ())
         self.outside = ti.field(ti.i32, ())
@@ -281,7 +281,7 @@ class NeighborList:
 
     def clear_history(self) -> None:
         self.count.fill(0)
-        self.history.fill(0.0)
+        clear(self.history)
         self.partner.fill(0)
 
     def load(self, count, partner, history, x_ref) -> None:
@@ -289,7 +289,7 @@ class NeighborList:
         reference positions, as ``export`` gives them; then call ``bin(x_ref)``."""
         for field, arr in ((self.count, count), (self.partner, partner), (self.history, history),
                            (self.x_ref, x_ref)):
-            field.from_numpy(np.ascontiguousarray(arr))
+            load(field, arr)
 
     def field_groups(self) -> dict[str, list]:
         """Its Taichi fields by purpose, for memory accounting."""

@@ -8,8 +8,10 @@ indices renamed, slots re-sorted, the history of a pair turned by the rule of pa
 its orientation flips). ``state.ids`` names the particle in each memory slot; ``state.get``
 and ``state.set`` speak particle ids, so the order is invisible outside the kernels.
 The cell list moves along (same cells, and memory slot k is the k-th entry), so it needs
-no second binning. The scratch space is the neighbour list's previous-slot buffers, which
-the rebuild then fills: sorting costs no memory.
+no second binning. The scratch space is the neighbour list's previous-slot buffers (of the
+dynamic type: the history's, velocities', forces') and its rebuild reference positions
+(float64: positions, radii, masses, inertias), which the rebuild then fills: sorting costs
+no memory, and no value passes through a narrower type.
 """
 
 import taichi as ti
@@ -22,16 +24,39 @@ class MemoryOrder:
     def __init__(self, state, nlist, wall_history, n_walls, history_signs):
         self.state, self.nlist, self.wall_history, self.n_walls = state, nlist, wall_history, n_walls
         self.signs = tuple(history_signs)
-        self.rows = nlist.old_history.n  # float64 components per scratch slot
+        self.rows = nlist.old_history.n  # components per slot of the dynamic scratch
         for decl, _ in state.fields():
-            if decl.width > self.rows * nlist.capacity:
+            room = self.rows * nlist.capacity if decl.dynamic else (1 if decl.width == 1 else 3)
+            if decl.width > room or (not decl.dynamic and decl.width not in (1, 3)):
                 raise ValueError(f"particle field {decl.name}: {decl.width} components do not fit the "
-                                 f"reordering's scratch of {self.rows * nlist.capacity}")
+                                 f"reordering's scratch of {room}")
 
     @ti.func
-    def _move(self, field: ti.template(), width: ti.template()):
-        """Permute one per-particle float64 field (``width`` components) through the scratch."""
-        new, scratch = ti.static(self.state.where, self.nlist.old_history)
+    def _move(self, field: ti.template(), width: ti.template(), dynamic: ti.template()):
+        """Permute one per-particle field (``width`` components) through the scratch of its type."""
+        if ti.static(dynamic):
+            self._move_slots(field, width, self.nlist.old_history)
+        else:
+            self._move_ref(field, width)
+
+    @ti.func
+    def _move_ref(self, field: ti.template(), width: ti.template()):
+        """A float64 field of at most three components through x_ref (3 float64 per particle)."""
+        new, scratch = ti.static(self.state.where, self.nlist.x_ref)
+        if ti.static(width == 3):
+            for i in range(self.state.n):
+                scratch[new[i]] = field[i]
+            for i in range(self.state.n):
+                field[i] = scratch[i]
+        else:
+            for i in range(self.state.n):
+                scratch[new[i]][0] = field[i]
+            for i in range(self.state.n):
+                field[i] = scratch[i][0]
+
+    @ti.func
+    def _move_slots(self, field: ti.template(), width: ti.template(), scratch: ti.template()):
+        new = ti.static(self.state.where)
         rows = ti.static(self.rows)
         if ti.static(width == rows):
             for i in range(self.state.n):
@@ -68,7 +93,7 @@ class MemoryOrder:
         for k in range(st.n):
             new[nl.cell_particles[k]] = k
         for decl, field in ti.static(st.fields()):
-            self._move(field, decl.width)
+            self._move(field, decl.width, decl.dynamic)
         self._move_index(st.ids)
         self._move_index(nl.cell_of)  # the cell list follows: same cells, and slot k is now k-th in it
         for i in range(st.n):

@@ -118,9 +118,10 @@ class Numerics(_Strict):
                     "else a Vulkan GPU), auto (a GPU if there is one, else the CPU); a GPU backend that is not "
                     "there is an error")
     cpu_threads: int | None = Field(default=None, ge=1, description="CPU threads (None: all)")
-    precision: Literal["float64"] = Field(
+    precision: Literal["float64", "mixed"] = Field(
         default="float64",
-        description="floating-point type of velocities, forces and history (positions are always float64)",
+        description="float64, or mixed: velocities, forces, torques and contact history stored in float32 "
+                    "(positions, radii, masses, inertias and all arithmetic in float64)",
     )
     seed: int = Field(default=0, ge=0, description="seed of every random choice of a run")
 

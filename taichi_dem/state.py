@@ -15,23 +15,27 @@ from dataclasses import dataclass
 import numpy as np
 import taichi as ti
 
+from .types import load
+
 
 @dataclass(frozen=True)
 class ParticleField:
-    """One per-particle quantity: ``width`` components (1: a scalar) of float64, in ``units``."""
+    """One per-particle quantity: ``width`` components (1: a scalar) in ``units``; float64,
+    or the run's dynamic type (``numerics.precision``: float32 when mixed) if ``dynamic``."""
 
     name: str
     width: int
     units: str
     long_name: str
+    dynamic: bool = False
 
 
 PARTICLE_FIELDS = (
     ParticleField("x", 3, "m", "position"),
-    ParticleField("v", 3, "m s-1", "velocity"),
-    ParticleField("w", 3, "rad s-1", "angular velocity"),
-    ParticleField("f", 3, "N", "force"),
-    ParticleField("t", 3, "N m", "torque"),
+    ParticleField("v", 3, "m s-1", "velocity", dynamic=True),
+    ParticleField("w", 3, "rad s-1", "angular velocity", dynamic=True),
+    ParticleField("f", 3, "N", "force", dynamic=True),
+    ParticleField("t", 3, "N m", "torque", dynamic=True),
     ParticleField("radius", 1, "m", "radius"),
     ParticleField("mass", 1, "kg", "mass"),
     ParticleField("inertia", 1, "kg m2", "moment of inertia, 2/5 m R^2"),
@@ -48,11 +52,13 @@ class ParticleState:
     # below this many particles, loops run on one thread: a parallel launch costs more
     SERIAL_BELOW = 256
 
-    def __init__(self, n: int):
+    def __init__(self, n: int, real=ti.f64):
         self.n = n
+        self.real = real  # the type of the dynamic fields
         self.serial = n < self.SERIAL_BELOW
         for f in self.FIELDS:
-            setattr(self, f.name, ti.field(ti.f64, n) if f.width == 1 else ti.Vector.field(f.width, ti.f64, n))
+            dtype = real if f.dynamic else ti.f64
+            setattr(self, f.name, ti.field(dtype, n) if f.width == 1 else ti.Vector.field(f.width, dtype, n))
         self.ids = ti.field(ti.i32, n)  # particle id in each memory slot
         self.where = ti.field(ti.i32, n)  # memory slot of each particle id
         self.reset_order()
@@ -75,11 +81,12 @@ class ParticleState:
         for name, arr in arrays.items():
             if name not in self.NAMES:
                 raise KeyError(name)
-            getattr(self, name).from_numpy(np.ascontiguousarray(np.asarray(arr, dtype=np.float64)[self.order]))
+            load(getattr(self, name), np.asarray(arr, dtype=np.float64)[self.order])
 
     def get(self) -> dict[str, np.ndarray]:
-        """Every array in particle-id order."""
-        return {name: self.to_ids(getattr(self, name).to_numpy()) for name in self.NAMES}
+        """Every array in particle-id order (float64; a float32 field's values widened exactly)."""
+        return {name: self.to_ids(getattr(self, name).to_numpy().astype(np.float64, copy=False))
+                for name in self.NAMES}
 
     def to_ids(self, per_slot: np.ndarray) -> np.ndarray:
         """A per-particle array read in memory order, put into particle-id order."""

@@ -39,7 +39,7 @@ def build_engine(spec: RunSpec, n: int | None = None, vibrating: bool = True,
     d = spec.particles.diameter
     return Engine(consts, n or spec.particles.count, geo.domain(d), walls(spec, consts, geo, vibrating),
                   skin=spec.numerics.skin_fraction * d, capacity=spec.numerics.contact_capacity,
-                  law=ContactLaw.of(spec))
+                  law=ContactLaw.of(spec), precision=spec.numerics.precision)
 
 
 def set_vibration(engine: Engine, spec: RunSpec, consts: Constants, on: bool) -> None:

@@ -40,3 +40,22 @@ def test_capillary_rise_in_baseline_and_none_without_wall_friction(tmp_path, cac
     control = rise_in_diameters(tmp_path / "frictionless_silo")
     assert base[-1] >= 5.0 and base[-1] > base[1]
     assert control[-3:].max() <= 1.0
+
+
+def test_mixed_precision_deep_bed_agrees_with_float64(tmp_path, cache_dir):
+    """numerics.precision = mixed against float64 on the deep case, two periods each from
+    their own pour: the same flow within the spread of a chaotic system."""
+    runs = {}
+    for precision in ("float64", "mixed"):
+        out = tmp_path / precision
+        res = run_cli("--out", str(out), "--set", "vibration.periods=2", "--set", "output.tracer_periods=[0]",
+                      "--set", f"numerics.precision={precision}", spec=REGISTRY / "deep" / "baseline.json")
+        assert res.returncode == 0, res.stderr
+        runs[precision] = an.load_run(out)
+    a, b = (runs[p].series for p in ("float64", "mixed"))
+    for var, tol in (("kinetic_energy", 0.15), ("contacts", 0.03), ("tube_particles", 0.05)):
+        assert float(b[var].mean()) == pytest.approx(float(a[var].mean()), rel=tol), var
+    d = runs["float64"].diameter
+    rise_a, rise_b = (rise_in_diameters(tmp_path / p) for p in ("float64", "mixed"))
+    assert np.abs(rise_a - rise_b).max() < 5.0, (rise_a, rise_b)
+    assert abs(float(a.bed_height.mean() - b.bed_height.mean())) < d
