@@ -197,6 +197,23 @@ class Engine:
         out["dt"] = np.float64(self.dt)
         return out
 
+    def contact_counts(self, state: dict | None = None) -> np.ndarray:
+        """Particle-particle contacts (overlap > 0) of every particle, in particle-id order,
+        from a ``get_state`` dict (default: the current state)."""
+        st = state or self.get_state()
+        x, radius, count, partner = st["x"], st["radius"], st["contact_count"], st["contact_partner"]
+        i = np.repeat(np.arange(self.n), count)
+        j = np.concatenate([partner[k, :m] for k, m in enumerate(count)]) if len(i) else i
+        d = x[j] - x[i]
+        period = np.asarray(self.domain.period)
+        d -= np.where(period > 0, period * np.round(d / np.where(period > 0, period, 1.0)), 0.0)
+        touching = np.einsum("ij,ij->i", d, d) < (radius[i] + radius[j]) ** 2
+        out = np.zeros(self.n, dtype=np.int64)
+        np.add.at(out, i[touching], 1)
+        if self.nlist.half:  # each pair listed once: count it for the partner too
+            np.add.at(out, j[touching], 1)
+        return out
+
     def _orient(self, history: np.ndarray, partner: np.ndarray) -> np.ndarray:
         """Slot histories (memory order) turned (pairs.py) between the kernels' orientation of
         a pair, lower memory slot first, and the saved one, lower particle id first (its own

@@ -15,7 +15,7 @@ COMMANDS = {  # command -> (module, one line of help); module None: not availabl
     "sweep": ("taichi_dem.sweep", "the runs of a sweep file on dask.distributed (extra: taichi_dem[sweep])"),
     "report": ("analysis.report", "figures and summary.json of run or sweep directories"),
     "schema": ("taichi_dem.schema", "write (or --check) registry/schema.json, the JSON Schema of a run spec"),
-    "export": (None, "not available yet (packings to CSV/LAMMPS: taichi_dem.packing_files for now)"),
+    "export": ("analysis.export", "a run's snapshots for ParaView (.pvd/.vtu) or OVITO (LAMMPS dump)"),
 }
 
 

@@ -321,10 +321,12 @@ class VibratedRun:
         return obs
 
     def snapshot(self) -> None:
-        st = self.engine.state.get()
+        st = self.engine.get_state()
         snaps = self.files["snapshots"]
         snaps.append(snapshot=len(snaps), time=self.engine.time, x=st["x"][:, 0], y=st["x"][:, 1], z=st["x"][:, 2],
-                     vx=st["v"][:, 0], vy=st["v"][:, 1], vz=st["v"][:, 2])
+                     vx=st["v"][:, 0], vy=st["v"][:, 1], vz=st["v"][:, 2],
+                     wx=st["w"][:, 0], wy=st["w"][:, 1], wz=st["w"][:, 2],
+                     contacts=self.engine.contact_counts(st))
 
     def checkpoint(self, k: int) -> None:
         from .rundir import save_checkpoint

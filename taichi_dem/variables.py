@@ -49,6 +49,9 @@ def _vars(file, rows):
 _XYZ = [("x", "m", "x position"), ("y", "m", "y position"), ("z", "m", "z position"),
         ("vx", "m s-1", "x velocity"), ("vy", "m s-1", "y velocity"), ("vz", "m s-1", "z velocity")]
 
+_SPIN = [("wx", "rad s-1", "x angular velocity"), ("wy", "rad s-1", "y angular velocity"),
+         ("wz", "rad s-1", "z angular velocity")]
+
 VARIABLES = (
     _vars("timeseries", [
         ("time", ("time",), "f8", "s", "simulated time since the vibration started", "host"),
@@ -88,7 +91,9 @@ VARIABLES = (
         ("time", ("snapshot",), "f8", "s", "simulated time since the vibration started", "host"),
         ("particle", ("particle",), "i8", "1", "particle index", "host"),
         ("radius", ("particle",), "f8", "m", "particle radius", "host"),
-    ] + [(n, ("snapshot", "particle"), "f8", u, ln, "device") for n, u, ln in _XYZ])
+    ] + [(n, ("snapshot", "particle"), "f8", u, ln, "device") for n, u, ln in _XYZ + _SPIN] + [
+        ("contacts", ("snapshot", "particle"), "i8", "1", "particle-particle contacts of the particle", "host"),
+    ])
 )
 
 

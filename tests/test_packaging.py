@@ -19,7 +19,7 @@ from taichi_dem.sweep_spec import run_id
 from conftest import REGISTRY, ROOT
 
 MODULES = {"run": "taichi_dem.run", "collide": "taichi_dem.collide", "sweep": "taichi_dem.sweep",
-           "report": "analysis.report", "schema": "taichi_dem.schema"}
+           "report": "analysis.report", "schema": "taichi_dem.schema", "export": "analysis.export"}
 SCHEMA = REGISTRY / "schema.json"
 
 
@@ -111,13 +111,11 @@ def test_dispatcher_names_itself_in_help():
 def test_dispatcher_usage_unknown_and_unavailable_commands(capsys):
     assert dispatcher.main(["--help"]) == 0
     help_text = capsys.readouterr().out
-    for command in (*MODULES, "export"):
+    for command in MODULES:
         assert f"\n  {command} " in help_text
     assert dispatcher.main([]) == 2
     assert dispatcher.main(["frobnicate"]) == 2
     assert "unknown command 'frobnicate'" in capsys.readouterr().err
-    assert dispatcher.main(["export", "x"]) == 2
-    assert "not available yet" in capsys.readouterr().err
 
 
 def test_partner_and_quiet_explained():

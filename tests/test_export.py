@@ -1,0 +1,89 @@
+"""Exports read back by the viewers' own readers (analysis/export.py): VTK's XML reader and
+meshio for the .vtu files, OVITO's import_file for the LAMMPS dump; compared with
+snapshots.nc."""
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from analysis.export import main as export_main
+
+meshio = pytest.importorskip("meshio")
+vtk = pytest.importorskip("vtk")
+
+
+def snapshot(run_dir, k):
+    snap = xr.open_dataset(run_dir / "snapshots.nc").isel(snapshot=k)
+    x = np.column_stack([snap[c].values for c in "xyz"])
+    return snap, x
+
+
+def test_vtu_series_read_by_vtk_and_meshio(tiny_run, tmp_path):
+    out = tmp_path / "vtu"
+    assert export_main([str(tiny_run), "--format", "vtu", "--out", str(out)]) == 0
+    steps = ET.parse(out / "particles.pvd").getroot().findall(".//DataSet")
+    snaps = xr.open_dataset(tiny_run / "snapshots.nc")
+    assert len(steps) == snaps.sizes["snapshot"]
+    np.testing.assert_allclose([float(s.get("timestep")) for s in steps], snaps.time.values, rtol=0, atol=0)
+    k = len(steps) - 1
+    snap, x = snapshot(tiny_run, k)
+    from vtk.util.numpy_support import vtk_to_numpy
+
+    reader = vtk.vtkXMLUnstructuredGridReader()
+    reader.SetFileName(str(out / steps[k].get("file")))
+    reader.Update()
+    grid = reader.GetOutput()
+    assert grid.GetNumberOfPoints() == x.shape[0] and grid.GetNumberOfCells() == x.shape[0]
+    np.testing.assert_array_equal(vtk_to_numpy(grid.GetPoints().GetData()), x)
+    data = grid.GetPointData()
+    np.testing.assert_array_equal(vtk_to_numpy(data.GetArray("radius")), snap.radius.values)
+    np.testing.assert_array_equal(vtk_to_numpy(data.GetArray("velocity")),
+                                  np.column_stack([snap[c].values for c in ("vx", "vy", "vz")]))
+    np.testing.assert_array_equal(vtk_to_numpy(data.GetArray("angular_velocity")),
+                                  np.column_stack([snap[c].values for c in ("wx", "wy", "wz")]))
+    mesh = meshio.read(out / steps[k].get("file"))
+    np.testing.assert_array_equal(mesh.points, x)
+    np.testing.assert_array_equal(mesh.point_data["contacts"].ravel(), snap.contacts.values)
+    np.testing.assert_array_equal(mesh.point_data["id"].ravel(), np.arange(x.shape[0]))
+    assert snap.contacts.values.sum() > 0  # a settled bed touches
+
+
+def test_vtu_walls_move_with_the_tube(tiny_run, tmp_path):
+    out = tmp_path / "vtu"
+    assert export_main([str(tiny_run), "--format", "vtu", "--out", str(out)]) == 0
+    series = xr.open_dataset(tiny_run / "timeseries.nc")
+    snaps = xr.open_dataset(tiny_run / "snapshots.nc")
+    lows = []
+    for k in range(snaps.sizes["snapshot"]):
+        walls = meshio.read(out / f"walls_{k:04d}.vtu")
+        r = np.hypot(walls.points[:, 0], walls.points[:, 1])
+        tube = walls.points[(r > 0.0029) & (r < 0.0037)]  # the tube: radii 3.0 to 3.6 mm
+        lows.append(tube[:, 2].min())
+        t = float(snaps.time[k])
+        assert lows[-1] == pytest.approx(float(series.tube_z.sel(time=t, method="nearest")), abs=1e-12)
+        assert walls.cells[0].type == "quad" and len(walls.cells[0].data) > 0
+    assert np.ptp(lows) > 1e-3  # it moved
+
+
+def test_dump_read_by_ovito(tiny_run, tmp_path):
+    ovito_io = pytest.importorskip("ovito.io")
+    out = tmp_path / "dump"
+    assert export_main([str(tiny_run), "--format", "dump", "--out", str(out)]) == 0
+    pipeline = ovito_io.import_file(str(out / "particles.dump"))
+    snaps = xr.open_dataset(tiny_run / "snapshots.nc")
+    assert pipeline.source.num_frames == snaps.sizes["snapshot"]
+    k = snaps.sizes["snapshot"] - 1
+    snap, x = snapshot(tiny_run, k)
+    data = pipeline.compute(k)
+    np.testing.assert_allclose(np.asarray(data.particles.positions), x, rtol=1e-15, atol=1e-18)
+    np.testing.assert_allclose(np.asarray(data.particles["Radius"]), snap.radius.values, rtol=1e-6)  # OVITO: float32
+    np.testing.assert_allclose(np.asarray(data.particles["Angular Velocity"]),
+                               np.column_stack([snap[c].values for c in ("wx", "wy", "wz")]), rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(np.asarray(data.particles["contacts"]), snap.contacts.values)
+
+
+def test_export_refuses_a_non_run(tmp_path, capsys):
+    assert export_main([str(tmp_path), "--format", "vtu"]) == 2
+    assert "not a run directory" in capsys.readouterr().err
