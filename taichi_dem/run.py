@@ -344,7 +344,9 @@ class VibratedRun:
 
         sched, engine, files, vib = self.sched, self.engine, self.files, self.spec.vibration
         write_status(self.run_dir, "running", device=self.device, phase="vibrating")
+        tty = sys.stderr.isatty()  # in a pipe or a log file: a line every 30 s, not one per sample
         bar = tqdm(total=sched.total, initial=self.k0, unit="sample", disable=self.args.quiet, file=sys.stderr,
+                   mininterval=0.1 if tty else 30.0, maxinterval=10.0 if tty else 60.0,
                    bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} samples [{elapsed}<{remaining}] {postfix}")
         t_wall, s_wall = time.perf_counter(), engine.steps
         for k in range(self.k0 + 1, sched.total + 1):
