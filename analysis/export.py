@@ -23,7 +23,7 @@ from taichi_dem.cli import make_parser
 
 from .load import load_run
 
-VTK_VERTEX, VTK_QUAD, VTK_POLYGON = 1, 9, 7
+VTK_VERTEX, VTK_QUAD = 1, 9
 SEGMENTS = 48  # around the axis, for revolved wall surfaces
 
 
@@ -38,19 +38,19 @@ def _array(name: str, values: np.ndarray, components: int = 1) -> str:
             f'format="binary">{data}</DataArray>')
 
 
-def write_vtu(path: Path, points: np.ndarray, cells: list, cell_types: list, point_data: dict) -> None:
-    """An UnstructuredGrid with ``cells`` (lists of point indices) of ``cell_types``."""
-    connectivity = np.concatenate([np.asarray(c, dtype=np.int64) for c in cells]) if cells else np.zeros(0, np.int64)
-    offsets = np.cumsum([len(c) for c in cells]).astype(np.int64)
+def write_vtu(path: Path, points: np.ndarray, connectivity: np.ndarray, offsets: np.ndarray, cell_type: int,
+              point_data: dict) -> None:
+    """An UnstructuredGrid of cells of one ``cell_type`` given as VTK's connectivity and offsets."""
     arrays = "".join(_array(name, v, 1 if v.ndim == 1 else v.shape[1]) for name, v in point_data.items())
     path.write_text(
         '<?xml version="1.0"?>\n<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" '
         'header_type="UInt32">\n<UnstructuredGrid>\n'
-        f'<Piece NumberOfPoints="{len(points)}" NumberOfCells="{len(cells)}">\n'
+        f'<Piece NumberOfPoints="{len(points)}" NumberOfCells="{len(offsets)}">\n'
         f'<PointData>{arrays}</PointData>\n'
         f'<Points>{_array("Points", np.asarray(points, dtype=np.float64), 3)}</Points>\n'
-        f'<Cells>{_array("connectivity", connectivity)}{_array("offsets", offsets)}'
-        f'{_array("types", np.asarray(cell_types, dtype=np.uint8))}</Cells>\n'
+        f'<Cells>{_array("connectivity", np.asarray(connectivity, dtype=np.int64))}'
+        f'{_array("offsets", np.asarray(offsets, dtype=np.int64))}'
+        f'{_array("types", np.full(len(offsets), cell_type, dtype=np.uint8))}</Cells>\n'
         '</Piece>\n</UnstructuredGrid>\n</VTKFile>\n')
 
 
@@ -61,30 +61,40 @@ def write_pvd(path: Path, entries: list) -> None:
                     f"{rows}</Collection>\n</VTKFile>\n")
 
 
-def wall_surfaces(walls: list, shift: float, z_bottom: float, z_top: float):
-    """(points, quads) of the walls' outlines (x >= 0 half) revolved about the z axis; the
-    walls that move are shifted by ``shift`` along z; open ends (z None) run from
-    ``z_bottom`` to ``z_top``."""
+def _profile(line, z_bottom: float, z_top: float) -> list:
+    """The (r, z) profile to revolve of one outline polyline (walls.py ``outline``): a line
+    across the axis (the floor) from the axis outwards, the mirror half (x <= 0) none, open
+    ends (z None) from ``z_bottom`` (first point) to ``z_top``."""
+    xs = [x for x, _ in line]
+    if min(xs) < 0.0 < max(xs):
+        line = [(0.0, line[0][1]), (max(abs(x) for x in xs), line[-1][1])]
+    elif max(xs) <= 0.0:
+        return []
+    return [(x, (z_bottom if k == 0 else z_top) if z is None else z) for k, (x, z) in enumerate(line)]
+
+
+def wall_surfaces(walls: list, z_bottom: float, z_top: float):
+    """(points, quads, moving) of the walls' outlines revolved about the z axis, at rest;
+    ``moving`` marks the points of the walls the drive moves."""
     angles = np.linspace(0.0, 2 * np.pi, SEGMENTS, endpoint=False)
-    points, quads = [], []
+    ring = np.column_stack([np.cos(angles), np.sin(angles)])
+    points, quads, moving = [], [], []
     for wall in walls:
-        dz = shift if wall["moves"] else 0.0
         for line in wall["outline"]:
-            prof = [(abs(x), (z_bottom if k == 0 else z_top) if z is None else z + dz) for k, (x, z) in enumerate(line)
-                    if x >= 0.0 or len(line) == 2]
-            if len(line) == 2 and line[0][0] < 0 < line[1][0]:  # a line across the axis: from it outwards
-                prof = [(0.0, prof[0][1]), (max(abs(line[0][0]), abs(line[1][0])), prof[1][1])]
-            if not prof or all(x < 0 for x, _ in line):
-                continue
+            prof = _profile(line, z_bottom, z_top)
             for (r0, z0), (r1, z1) in zip(prof[:-1], prof[1:]):
-                base = len(points)
-                for a in angles:
-                    c, s = np.cos(a), np.sin(a)
-                    points += [(r0 * c, r0 * s, z0), (r1 * c, r1 * s, z1)]
-                for k in range(SEGMENTS):
-                    m = (k + 1) % SEGMENTS
-                    quads.append([base + 2 * k, base + 2 * k + 1, base + 2 * m + 1, base + 2 * m])
-    return np.asarray(points, dtype=np.float64).reshape(-1, 3), quads
+                base = sum(len(p) for p in points)
+                seg = np.empty((2 * SEGMENTS, 3))
+                seg[0::2, :2], seg[0::2, 2] = r0 * ring, z0
+                seg[1::2, :2], seg[1::2, 2] = r1 * ring, z1
+                points.append(seg)
+                moving.append(np.full(len(seg), bool(wall["moves"])))
+                k = np.arange(SEGMENTS)
+                m = (k + 1) % SEGMENTS
+                quads.append(base + np.column_stack([2 * k, 2 * k + 1, 2 * m + 1, 2 * m]))
+    if not points:
+        return np.zeros((0, 3)), np.zeros((0, 4), dtype=np.int64), np.zeros(0, dtype=bool)
+    return np.concatenate(points), np.concatenate(quads), np.concatenate(moving)
 
 
 def snapshot_arrays(snap) -> dict:
@@ -100,10 +110,11 @@ def snapshot_arrays(snap) -> dict:
 def export_vtu(run, out: Path) -> list:
     snaps = run.snapshots
     radius = snaps["radius"].values
+    n = radius.size
     ids = snaps["particle"].values.astype(np.int64)
     z_bottom = run.spec["silo"]["bottom"]
     z_top = z_bottom + run.spec["silo"]["height"]
-    walls = run.walls
+    wall_points, quads, moving = wall_surfaces(run.walls, z_bottom, z_top)  # at rest, once
     particles, surfaces = [], []
     for k in range(snaps.sizes["snapshot"]):
         snap = snaps.isel(snapshot=k)
@@ -114,12 +125,12 @@ def export_vtu(run, out: Path) -> list:
             if name in arrays:
                 data[name] = arrays[name]
         name = f"particles_{k:04d}.vtu"
-        write_vtu(out / name, arrays["x"], [[i] for i in range(len(ids))], [VTK_VERTEX] * len(ids), data)
+        write_vtu(out / name, arrays["x"], np.arange(n), np.arange(1, n + 1), VTK_VERTEX, data)
         particles.append((t, name))
-        shift = float(run.series.tube_z.sel(time=t, method="nearest")) - run.spec["tube"]["bottom"]
-        pts, quads = wall_surfaces(walls, shift, z_bottom, z_top)
+        pts = wall_points.copy()
+        pts[moving, 2] += float(run.series.tube_z.sel(time=t, method="nearest")) - run.spec["tube"]["bottom"]
         wname = f"walls_{k:04d}.vtu"
-        write_vtu(out / wname, pts, quads, [VTK_QUAD] * len(quads), {})
+        write_vtu(out / wname, pts, quads.ravel(), 4 * np.arange(1, len(quads) + 1), VTK_QUAD, {})
         surfaces.append((t, wname))
     write_pvd(out / "particles.pvd", particles)
     write_pvd(out / "walls.pvd", surfaces)

@@ -42,7 +42,7 @@ class Run:
         from taichi_dem.spec import RunSpec
         from taichi_dem.system import wall_outlines
 
-        return json.loads(json.dumps(wall_outlines(RunSpec.model_validate(self.spec))))
+        return wall_outlines(RunSpec.model_validate(self.spec))
 
 
 def load_run(path) -> Run:

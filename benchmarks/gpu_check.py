@@ -66,17 +66,13 @@ def check(spec, args, used, precision):
     steps_per_period = 1.0 / spec.vibration.frequency / c.dt
     run_steps = spec.vibration.periods * steps_per_period
     run_s = run_steps / rate + spec.vibration.periods * spec.output.samples_per_period * sample_ms / 1e3
-    return {"backend": used, "device": backend_device(), "precision": precision,
+    from taichi_dem import backend
+
+    return {"backend": used, "device": backend.device_name(), "precision": precision,
             "restitution_worst_rel_error": float(worst), "restitution_ok": bool(worst < 5e-3),
             "particles": n, "bytes_per_particle": sum(eng.field_bytes().values()) / n,
             "steps_per_s": rate, "particle_steps_per_s": rate * n, "rebuilds_in_timed_steps": rebuilds,
             "rebuild_ms": rebuild_ms, "sample_ms": sample_ms, "paper_run_minutes": run_s / 60}
-
-
-def backend_device():
-    from taichi_dem import backend
-
-    return backend.device_name()
 
 
 def main(argv=None):

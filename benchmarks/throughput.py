@@ -66,12 +66,7 @@ def kernel_ms(f, reps):
 
 def contacts_per_particle(eng):
     """Touching pairs per particle (each pair once)."""
-    st = eng.get_state()
-    x, r, count, partner = st["x"], st["radius"], st["contact_count"], st["contact_partner"]
-    i = np.repeat(np.arange(len(x)), count)
-    j = np.concatenate([partner[k, :m] for k, m in enumerate(count)])
-    touching = np.linalg.norm(x[j] - x[i], axis=1) < r[i] + r[j]
-    return float(touching.sum() / len(x) / (1 if eng.nlist.half else 2))
+    return float(eng.contact_counts().sum() / 2 / eng.n)
 
 
 def main(argv=None):

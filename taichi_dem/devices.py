@@ -4,11 +4,13 @@
 (name, kind) of every Vulkan physical device (libvulkan's loader), kind one of "discrete",
 "integrated", "virtual", "cpu" (a software driver such as Mesa's llvmpipe/lavapipe) or
 "other". A missing library or a failing call means no such device. These feed the
-backend choice (backend.py) and the device name a run records.
+backend choice (backend.py) and the device name a run records; each is asked once per
+process.
 """
 
 import ctypes
 import ctypes.util
+import functools
 
 _VK_KINDS = {0: "other", 1: "integrated", 2: "discrete", 3: "virtual", 4: "cpu"}
 GPU_KINDS = ("discrete", "integrated", "virtual")
@@ -24,20 +26,21 @@ def _load(*names):
     return None
 
 
-def cuda_devices() -> list[str]:
+@functools.cache
+def cuda_devices() -> tuple[str, ...]:
     lib = _load("cuda", "libcuda.so.1")
     if lib is None or lib.cuInit(0) != 0:
-        return []
+        return ()
     count = ctypes.c_int(0)
     if lib.cuDeviceGetCount(ctypes.byref(count)) != 0:
-        return []
+        return ()
     names = []
     for k in range(count.value):
         dev = ctypes.c_int(0)
         buf = ctypes.create_string_buffer(256)
         if lib.cuDeviceGet(ctypes.byref(dev), k) == 0 and lib.cuDeviceGetName(buf, 256, dev) == 0:
             names.append(buf.value.decode(errors="replace"))
-    return names
+    return tuple(names)
 
 
 class _InstanceInfo(ctypes.Structure):  # VkInstanceCreateInfo
@@ -47,14 +50,15 @@ class _InstanceInfo(ctypes.Structure):  # VkInstanceCreateInfo
                 ("ppEnabledExtensionNames", ctypes.c_void_p)]
 
 
-def vulkan_devices() -> list[tuple[str, str]]:
+@functools.cache
+def vulkan_devices() -> tuple[tuple[str, str], ...]:
     lib = _load("vulkan", "libvulkan.so.1")
     if lib is None:
-        return []
+        return ()
     info = _InstanceInfo(sType=1)  # VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO
     instance = ctypes.c_void_p()
     if lib.vkCreateInstance(ctypes.byref(info), None, ctypes.byref(instance)) != 0:
-        return []
+        return ()
     out = []
     try:
         count = ctypes.c_uint32(0)
@@ -69,7 +73,7 @@ def vulkan_devices() -> list[tuple[str, str]]:
                     out.append((name, _VK_KINDS.get(kind, "other")))
     finally:
         lib.vkDestroyInstance(instance, None)
-    return out
+    return tuple(out)
 
 
 def describe() -> str:

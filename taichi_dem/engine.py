@@ -67,7 +67,7 @@ class Engine:
         self.walls = Wall.field(shape=max(1, self.n_walls))
         self.wall_history = ti.Vector.field(self.law.history_width, self.law.real, (n, max(1, self.n_walls)))
         self.pp_friction = Friction.field(shape=())
-        self._omegas, self.omega = {}, 0.0  # drive angular frequency of each wall; the one clock
+        self._omegas, self.clock = {}, Drive()  # each wall's drive frequency; the one drive clock
         self.forces = ForceField(self.state, self.nlist, self.walls, self.wall_kinds, self.law,
                                  self.pp_friction, self.wall_history)
         self.integrator = VelocityVerlet(self.state, self.nlist.x_ref, self.domain, self.forces)
@@ -95,7 +95,7 @@ class Engine:
         moving = {w for w in self._omegas.values() if w != 0.0}
         if len(moving) > 1:
             raise ValueError(f"walls driven at different frequencies {sorted(moving)}: the engine has one drive clock")
-        self.omega = moving.pop() if moving else 0.0
+        self.clock = Drive(omega=moving.pop() if moving else 0.0)
         self.walls[k] = row
 
     def set_state(self, x, v=None, w=None, radius=None, mass=None, inertia=None,
@@ -133,7 +133,7 @@ class Engine:
 
     def phase(self, t: float) -> tuple[float, float]:
         """(sin wt, cos wt) of the walls' drive at time t, computed on the host."""
-        return Drive(omega=self.omega).phase(t)
+        return self.clock.phase(t)
 
     # -- stepping -----------------------------------------------------------------
     def step(self, nsteps: int = 1) -> None:
@@ -202,8 +202,8 @@ class Engine:
         from a ``get_state`` dict (default: the current state)."""
         st = state or self.get_state()
         x, radius, count, partner = st["x"], st["radius"], st["contact_count"], st["contact_partner"]
-        i = np.repeat(np.arange(self.n), count)
-        j = np.concatenate([partner[k, :m] for k, m in enumerate(count)]) if len(i) else i
+        listed = np.arange(partner.shape[1]) < count[:, None]  # the slots in use
+        i, j = np.nonzero(listed)[0], partner[listed]
         d = x[j] - x[i]
         period = np.asarray(self.domain.period)
         d -= np.where(period > 0, period * np.round(d / np.where(period > 0, period, 1.0)), 0.0)
@@ -229,13 +229,13 @@ class Engine:
         cap, saved = self.nlist.capacity, partner.shape[1]
         if saved < cap:
             pad = ((0, 0), (0, cap - saved))
-            return count, np.pad(partner, pad), np.pad(history, pad + ((0, 0),))
+            return np.pad(partner, pad), np.pad(history, pad + ((0, 0),))
         if saved > cap:
             if count.max(initial=0) > cap:
                 raise ValueError(f"state has a particle with {count.max()} contact slots in use, this engine "
                                  f"has {cap}: raise numerics.contact_capacity")
-            return count, np.ascontiguousarray(partner[:, :cap]), np.ascontiguousarray(history[:, :cap])
-        return count, partner, history
+            return partner[:, :cap], history[:, :cap]
+        return partner, history
 
     def restore(self, st: dict) -> None:
         """Load a ``get_state`` dict exactly (no rebuild, no force evaluation)."""
@@ -250,8 +250,8 @@ class Engine:
         order = self.state.order
         where = self.state.where.to_numpy()
         self.state.set(**{k: st[k] for k in self.state.NAMES})
-        count, partner, history = self._fit_slots(st["contact_count"][order], where[st["contact_partner"][order]],
-                                                  st["contact_history"][order])
+        count = st["contact_count"][order]
+        partner, history = self._fit_slots(count, where[st["contact_partner"][order]], st["contact_history"][order])
         self.nlist.load(count, partner, self._orient(history, partner), st["x_ref"][order])
         load(self.wall_history, st["wall_history"][order])
         self.steps = int(st["steps"])

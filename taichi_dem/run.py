@@ -150,9 +150,10 @@ def execute(spec, run_dir: Path, event: str, args) -> int:
     log = RunLog(run_dir, QUIET if args.quiet else VERBOSE if args.verbose else NORMAL)
     device = backend.init(args.arch or spec.numerics.arch, args.threads or spec.numerics.cpu_threads)
     write_json(run_dir / "spec.json", spec.model_dump(mode="json"))
+    code, where = versions(), {"device": device, "device_name": backend.device_name()}
     if event == "start":
-        write_json(run_dir / "versions.json", {**versions(), "device": device, "device_name": backend.device_name()})
-    entry = append_history(run_dir, event, backend=device, device_name=backend.device_name(),
+        write_json(run_dir / "versions.json", {**code, **where})
+    entry = append_history(run_dir, event, code, backend=device, device_name=where["device_name"],
                            periods=spec.vibration.periods)
     log.event(f"{event}: {spec.name} on {device} ({backend.device_name()}), {spec.vibration.periods:g} periods, "
               f"into {run_dir}")
@@ -297,7 +298,7 @@ class VibratedRun:
             files["profiles"].write_static(r2=self.observer.r2_centres)
             files["snapshots"].write_static(particle=np.arange(self.engine.n),
                                             radius=self.engine.state.get()["radius"])
-            self.obs = self.record()
+            self.obs = self.record(self.tube_lo())
             self.snapshot()
         else:  # drop whatever was written after the checkpoint
             k0, ckpt = self.k0, self.ckpt
@@ -309,10 +310,13 @@ class VibratedRun:
                 f.add_history(line)
 
     # -- one sample ---------------------------------------------------------------------
-    def record(self) -> dict:
-        """The time-series and tracer records of the current state."""
+    def tube_lo(self) -> float:
+        """z of the tube's lower end now."""
+        return self.geo.tube_z_lo + self.drive.offset(self.engine.time)
+
+    def record(self, tube_lo: float) -> dict:
+        """The time-series and tracer records of the current state (tube's end at ``tube_lo``)."""
         t = self.engine.time
-        tube_lo = self.geo.tube_z_lo + self.drive.offset(t)
         obs = self.observer.sample(tube_lo)
         self.files["timeseries"].append(time=t, tube_z=tube_lo, tube_vz=self.drive.velocity(t), **obs)
         xv = self.observer.tracers()
@@ -351,12 +355,11 @@ class VibratedRun:
         t_wall, s_wall = time.perf_counter(), engine.steps
         for k in range(self.k0 + 1, sched.total + 1):
             engine.step(sched.per_sample)
-            if self.tracers.choose_due(k, lambda: engine.get_state()["x"],
-                                       self.geo.tube_z_lo + self.drive.offset(engine.time),
-                                       self.obs["column_height"]):
+            tube_lo = self.tube_lo()
+            if self.tracers.choose_due(k, lambda: engine.get_state()["x"], tube_lo, self.obs["column_height"]):
                 self.observer.set_tracers(self.tracers.ids)
                 files["tracers"].write_static(**self.tracers.static())
-            self.obs = self.record()
+            self.obs = self.record(tube_lo)
             if k % sched.samples_per_period == 0:
                 mean_vz, count = self.observer.take_profile()
                 files["profiles"].append(period=k // sched.samples_per_period - 1,

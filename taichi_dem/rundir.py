@@ -75,13 +75,13 @@ def source_text(v: dict) -> str:
     return f"taichi_dem {v['taichi_dem']}{tree}, Taichi {v['taichi']}"
 
 
-def append_history(run_dir: Path, event: str, **extra) -> dict:
+def append_history(run_dir: Path, event: str, code: dict, **extra) -> dict:
     """One line of the run's append-only history (start, resume, extend): when, the command
-    line, the code, the host and the backend. Returns the entry."""
+    line, the code (``versions()``), the host and the backend. Returns the entry."""
     import sys
 
     entry = {"event": event, "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "command": sys.argv,
-             **versions(), "host": platform.node(), **extra}
+             **code, "host": platform.node(), **extra}
     with open(run_dir / HISTORY, "a") as f:
         f.write(json.dumps(entry, default=str) + "\n")
     return entry

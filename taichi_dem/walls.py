@@ -116,10 +116,7 @@ class CylinderWall:
         en = vec3(0.0, 0.0, 1.0)
         reach = wall.radius - radius  # contact where r > reach
         if reach < 0.0 or r2 > reach * reach:
-            r = ti.sqrt(r2)
-            er = vec3(1.0, 0.0, 0.0)
-            if r > 0.0:
-                er = rel / r
+            r, er = _radial(rel, r2)
             delta = radius - (wall.radius - r)
             en = er
         return delta, en
@@ -169,10 +166,7 @@ class AnnulusWall:
         outer = wall.r_out + radius
         if z > wall.z_lo - radius and z < wall.z_hi + radius and r2 < outer * outer \
                 and (inner < 0.0 or r2 > inner * inner):
-            r = ti.sqrt(r2)
-            er = vec3(1.0, 0.0, 0.0)
-            if r > 0.0:
-                er = rel / r
+            r, er = _radial(rel, r2)
             delta, en = _annulus_contact(wall, r, er, z, radius)
         return delta, en
 
@@ -213,6 +207,17 @@ def wall_contact(wall: ti.template(), kind: ti.template(), x: vec3, radius: ti.f
     (from ``wall_motion``). en is meaningful only where the overlap is positive."""
     delta, en = WALL_KINDS[kind].contact(wall, x, radius, dz)
     return delta, en, vel
+
+
+@ti.func
+def _radial(rel: vec3, r2: ti.f64):
+    """(distance from the axis, unit radial vector) of a horizontal offset ``rel`` with
+    squared length r2 (on the axis: x)."""
+    r = ti.sqrt(r2)
+    er = vec3(1.0, 0.0, 0.0)
+    if r > 0.0:
+        er = rel / r
+    return r, er
 
 
 @ti.func
