@@ -67,20 +67,30 @@ class ForceField:
 
     # -- one particle, one contact ----------------------------------------------------------
     @ti.func
-    def _body(self, i, dt, inv_dt):
-        """Gravity and the walls' contacts on particle i: (force, torque)."""
+    def wall_contact(self, i, k: ti.template(), dt, inv_dt):
+        """Contact of particle i with wall k: (in contact, en toward the wall, F^n, F^t, M^r,
+        updated history); the forces are zero where there is no contact."""
         x, v, w = ti.static(self.state.x, self.state.v, self.state.w)
         ri, inertia = self.state.radius[i], self.state.inertia[i]
+        delta, en, vw = wall_contact(self.walls[k], self.wall_kinds[k], x[i], ri, self.wall_dz[k], self.wall_vel[k])
+        fn, ft, mr = vec3(0.0), vec3(0.0), vec3(0.0)
+        xi = ti.cast(self.wall_history[i, k], ti.f64)
+        if delta > 0.0:
+            vc = vw - v[i] - w[i].cross(ri * en)
+            fn, ft, mr, xi = self.law.force(
+                en, delta, vc, w[i], ri, inertia, self.wall_history[i, k],
+                self.walls[k].mu_s, self.walls[k].mu_r, dt, inv_dt)
+        return delta > 0.0, en, fn, ft, mr, xi
+
+    @ti.func
+    def _body(self, i, dt, inv_dt):
+        """Gravity and the walls' contacts on particle i: (force, torque)."""
+        ri = self.state.radius[i]
         force = self.state.mass[i] * self.gravity[None]
         torque = vec3(0.0)
         for k in ti.static(range(self.n_walls)):
-            delta, en, vw = wall_contact(self.walls[k], self.wall_kinds[k], x[i], ri, self.wall_dz[k],
-                                         self.wall_vel[k])
-            if delta > 0.0:
-                vc = vw - v[i] - w[i].cross(ri * en)
-                fn, ft, mr, xi = self.law.force(
-                    en, delta, vc, w[i], ri, inertia, self.wall_history[i, k],
-                    self.walls[k].mu_s, self.walls[k].mu_r, dt, inv_dt)
+            touching, en, fn, ft, mr, xi = self.wall_contact(i, k, dt, inv_dt)
+            if touching:
                 self.wall_history[i, k] = ti.cast(xi, self.law.real)
                 force += fn + ft
                 torque += (ri * en).cross(ft) + mr
@@ -89,20 +99,22 @@ class ForceField:
         return force, torque
 
     @ti.func
-    def _pair(self, i, s, dt, inv_dt):
-        """Contact of particle i's slot s (docs/MODEL.md §2), in the pair's canonical
-        orientation (pairs.py): updates its history and returns (partner j, force on i,
-        torque on i, torque on j); the force on j is minus that on i."""
+    def pair_contact(self, i, s, dt, inv_dt):
+        """Contact of particle i's slot s (docs/MODEL.md §2) in the pair's canonical
+        orientation (pairs.py): (partner j, sign of i in the pair, in contact, en from the
+        pair's first to its second, F^n, F^t and M^r on the first, updated history); the
+        forces are zero where there is no contact."""
         x, v, w = ti.static(self.state.x, self.state.v, self.state.w)
         radius, inertia = ti.static(self.state.radius, self.state.inertia)
-        history = ti.static(self.nlist.history)
         j = self.nlist.partner[i, s]
         a, b, sign = canonical(i, j)
         d = min_image(x[b] - x[a], self.period)
         ra, rb = radius[a], radius[b]
         d2 = d.norm_sqr()
-        f_i, t_i, t_j = vec3(0.0), vec3(0.0), vec3(0.0)
-        if d2 < (ra + rb) * (ra + rb):  # in contact: only then the square root
+        en, fn, ft, mr = vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0)
+        xi = ti.cast(self.nlist.history[i, s], ti.f64)
+        touching = d2 < (ra + rb) * (ra + rb)
+        if touching:  # in contact: only then the square root
             dist = ti.sqrt(d2)
             delta = ra + rb - dist
             en = d * (1.0 / dist)  # from a to b
@@ -113,8 +125,18 @@ class ForceField:
             # surface velocity of b relative to a at the contact: v_b - v_a + ω_b×(-r_b en) - ω_a×(r_a en)
             vc = v[b] - v[a] - (ra * w[a] + rb * w[b]).cross(en)
             fn, ft, mr, xi = self.law.force(
-                en, delta, vc, w[a] - w[b], r_eff, i_eff, history[i, s],
+                en, delta, vc, w[a] - w[b], r_eff, i_eff, self.nlist.history[i, s],
                 self.pp_friction[None].mu_s, self.pp_friction[None].mu_r, dt, inv_dt)
+        return j, sign, touching, en, fn, ft, mr, xi
+
+    @ti.func
+    def _pair(self, i, s, dt, inv_dt):
+        """Contact of particle i's slot s: updates its history and returns (partner j, force
+        on i, torque on i, torque on j); the force on j is minus that on i."""
+        radius, history = ti.static(self.state.radius, self.nlist.history)
+        j, sign, touching, en, fn, ft, mr, xi = self.pair_contact(i, s, dt, inv_dt)
+        f_i, t_i, t_j = vec3(0.0), vec3(0.0), vec3(0.0)
+        if touching:
             history[i, s] = ti.cast(xi, self.law.real)
             f_i = sign * (fn + ft)
             # lever arm of particle p toward the contact point: R_p (sign_p en) × (sign_p ft)

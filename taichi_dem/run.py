@@ -220,7 +220,10 @@ class VibratedRun:
 
     def prepare(self) -> None:
         from .constants import derive
+        from .contact_network import ContactNetwork
         from .drive import Drive
+        from .fields import FieldGrid
+        from .frames import FrameSlab
         from .observables import Observer, TracerSets
         from .rundir import write_json
         from .system import Geometry, build_engine, wall_outlines
@@ -237,6 +240,12 @@ class VibratedRun:
         self.bins = spec.profile_bin_count()
         self.observer = Observer(self.engine, self.geo, self.consts.radius, self.bins)
         self.tracers = TracerSets(spec, self.sched, self.geo, 2 * self.consts.radius)
+        out, d = spec.output, 2 * self.consts.radius
+        self.fields = FieldGrid(self.geo, self.consts.radius, out.field_bin_diameters, self.drive.highest,
+                                self.drive.lowest) if out.fields else None
+        self.frames = FrameSlab(self.engine.n, 0.5 * out.frame_slab_diameters * d) if out.frames_per_period else None
+        self.frame_every = out.samples_per_period // max(out.frames_per_period, 1)
+        self.network = ContactNetwork(self.engine) if out.contacts_in_snapshots else None
 
     def start(self, cache) -> None:
         """Fill (or reuse the cached packing), switch the vibration on, take sample 0's
@@ -265,6 +274,8 @@ class VibratedRun:
         set_vibration(self.engine, self.spec, self.consts, on=True)
         self.engine.restore(ckpt)
         self.observer.restore_profile(ckpt)
+        if self.fields:
+            self.fields.restore(ckpt)
         self.tracers.restore(ckpt)
         self.k0 = int(ckpt["sample"])
         self.obs = {"column_height": float(ckpt.get("column_height", np.nan))}  # the sample before the next
@@ -273,11 +284,16 @@ class VibratedRun:
                        f"(period {self.k0 / self.sched.samples_per_period:g})")
 
     def open_files(self, entry: dict) -> None:
-        """The four files: created with their attributes (source, history, references) on a
-        start, appended to (history gains a line; records after the checkpoint dropped)
-        on a resume or an extension. ``entry``: this event's line of history.jsonl."""
+        """The output files (the four of every run, and those of fields, frames and contacts
+        if the spec asks for them): created with their attributes (source, history,
+        references) on a start, appended to (history gains a line; records after the
+        checkpoint dropped) on a resume or an extension. ``entry``: this event's line of
+        history.jsonl."""
+        from .fields import __doc__ as fields_doc
         from .observables import __doc__ as observables_doc
         from .rundir import REFERENCES, source_text
+        from .system import wall_outlines
+        from .variables import FILES, OPTIONAL
         from .writers import open_outputs
 
         resumed = entry["event"] != "start"
@@ -292,20 +308,34 @@ class VibratedRun:
                  "vibration_amplitude_m": vib.amplitude, "vibration_frequency_Hz": vib.frequency,
                  "gravity_m_s2": spec.gravity, "source": source_text(entry), "history": line,
                  "references": REFERENCES, **self.bed}
-        self.files = files = open_outputs(self.run_dir, self.tracers.size, self.bins, self.engine.n, attrs)
+        names = [f for f in FILES if f not in OPTIONAL or getattr(spec.output, OPTIONAL[f])]
+        grid = self.fields
+        sizes = {"tracer": self.tracers.size, "r2": self.bins, "particle": self.engine.n,
+                 **({"r": grid.nr, "z": grid.nz[0], "z_tube": grid.nz[1]} if grid else {})}
+        self.files = files = open_outputs(self.run_dir, names, sizes, attrs)
         if not resumed:
             files["tracers"].write_static(tracer=np.arange(self.tracers.size), **self.tracers.static())
             files["profiles"].write_static(r2=self.observer.r2_centres)
             files["snapshots"].write_static(particle=np.arange(self.engine.n),
                                             radius=self.engine.state.get()["radius"])
+            if grid:
+                files["fields"].write_static(**grid.coordinates())
+                files["fields"].set_attrs(coarse_graining=fields_doc, cell_width_r_m=grid.dr, cell_height_m=grid.dz)
+            if self.frames:
+                files["frames"].set_attrs(slab_half_width_m=self.frames.half_width)
+            if self.network:
+                files["contacts"].set_attrs(walls=", ".join(w["kind"] for w in wall_outlines(spec)))
             self.obs = self.record(self.tube_lo())
+            if self.frames:
+                self.frame()
             self.snapshot()
         else:  # drop whatever was written after the checkpoint
-            k0, ckpt = self.k0, self.ckpt
-            files["timeseries"].truncate(k0 + 1)
-            files["tracers"].truncate(k0 + 1)
-            files["profiles"].truncate(k0 // self.sched.samples_per_period)
-            files["snapshots"].truncate(int(ckpt["snapshots"]))
+            k0, ckpt, per = self.k0, self.ckpt, self.sched.samples_per_period
+            kept = {"timeseries": k0 + 1, "tracers": k0 + 1, "profiles": k0 // per, "fields": k0 // per,
+                    "frames": k0 // self.frame_every + 1, "snapshots": int(ckpt["snapshots"]),
+                    "contacts": int(ckpt["snapshots"])}
+            for name, f in files.items():
+                f.truncate(kept[name])
             for f in files.values():
                 f.add_history(line)
 
@@ -325,17 +355,33 @@ class VibratedRun:
         return obs
 
     def snapshot(self) -> None:
+        """A full snapshot, and the contact network with it if the spec asks."""
         st = self.engine.get_state()
         snaps = self.files["snapshots"]
-        snaps.append(snapshot=len(snaps), time=self.engine.time, x=st["x"][:, 0], y=st["x"][:, 1], z=st["x"][:, 2],
+        number = len(snaps)
+        snaps.append(snapshot=number, time=self.engine.time, x=st["x"][:, 0], y=st["x"][:, 1], z=st["x"][:, 2],
                      vx=st["v"][:, 0], vy=st["v"][:, 1], vz=st["v"][:, 2],
                      wx=st["w"][:, 0], wy=st["w"][:, 1], wz=st["w"][:, 2],
                      contacts=self.engine.contact_counts(st))
+        if self.network:
+            net = self.network.take(st)
+            vectors = {name: net.pop(name) for name in ("wall_point", "wall_force")}
+            self.files["contacts"].append(snapshot=number, time=self.engine.time, pairs=len(net["pair_i"]),
+                                          wall_contacts=len(net["wall_particle"]), **net,
+                                          **{f"{name}_{c}": val[:, k] for name, val in vectors.items()
+                                             for k, c in enumerate("xyz")})
+
+    def frame(self) -> None:
+        """An animation frame: the slab's particles now."""
+        slab, frames = self.frames.take(self.engine.state), self.files["frames"]
+        frames.append(frame=len(frames), time=self.engine.time, tube_z=self.tube_lo(), slab_particles=len(slab["id"]),
+                                    **{f"slab_{k}": val for k, val in slab.items()})
 
     def checkpoint(self, k: int) -> None:
         from .rundir import save_checkpoint
 
         save_checkpoint(self.run_dir, {**self.engine.get_state(), **self.observer.profile_state(),
+                                       **(self.fields.state() if self.fields else {}),
                                        **self.tracers.state(), "sample": np.int64(k),
                                        "column_height": np.float64(self.obs["column_height"]),
                                        "snapshots": np.int64(len(self.files["snapshots"]))})
@@ -360,10 +406,20 @@ class VibratedRun:
                 self.observer.set_tracers(self.tracers.ids)
                 files["tracers"].write_static(**self.tracers.static())
             self.obs = self.record(tube_lo)
+            if self.fields:
+                st = engine.state
+                self.fields.sample(st.x, st.v, st.n, tube_lo, self.drive.velocity(engine.time))
+            if self.frames and k % self.frame_every == 0:
+                self.frame()
             if k % sched.samples_per_period == 0:
+                period = dict(period=k // sched.samples_per_period - 1, period_start=engine.time - 1.0 / vib.frequency)
                 mean_vz, count = self.observer.take_profile()
-                files["profiles"].append(period=k // sched.samples_per_period - 1,
-                                         period_start=engine.time - 1.0 / vib.frequency, mean_vz=mean_vz, samples=count)
+                files["profiles"].append(**period, mean_vz=mean_vz, samples=count)
+                if self.fields:
+                    grid = self.fields.take()
+                    files["fields"].append(**period, **{name + ("" if frame == "lab" else "_tube_frame"): val
+                                                        for frame, values in grid.items()
+                                                        for name, val in values.items()})
             on_cadence = k % sched.snapshot_every == 0
             if on_cadence:
                 self.snapshot()

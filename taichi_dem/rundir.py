@@ -32,7 +32,7 @@ def write_status(run_dir: Path, state: str, **extra) -> None:
 
 
 HISTORY = "history.jsonl"
-CHECKPOINT_FORMAT = 2  # raise when the checkpoint's arrays change meaning; older ones are refused
+CHECKPOINT_FORMAT = 3  # raise when the checkpoint's arrays change meaning; older ones are refused
 REFERENCES = ("Fan, Liu, Parteli & Poeschel (2017), EPJ Web of Conferences 140, 03003; Fan, Parteli & "
               "Poeschel (2017), Origin of granular capillarity revealed by particle-based simulations, "
               "Phys. Rev. Lett. 118, 218001, doi:10.1103/PhysRevLett.118.218001")

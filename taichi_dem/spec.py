@@ -230,6 +230,24 @@ class Output(_Strict):
     snapshot_every_periods: float = Field(default=5.0, gt=0,
         description="full snapshots every this many periods (and at the end)")
     checkpoint_every_periods: float = Field(default=1.0, gt=0, description="checkpoints every this many periods")
+    fields: bool = Field(default=True,
+        description="coarse-grained (r, z) fields per period in fields.nc, lab and tube frame (docs/MODEL.md §10.3)")
+    field_bin_diameters: float = Field(default=1.0, ge=0.25, le=20.0,
+        description="height of the fields' cells and least width of their annuli, in particle diameters")
+    frames_per_period: int = Field(default=0, ge=0,
+        description="animation frames per period in frames.nc (a vertical slab of particles; 0: none); must "
+                    "divide samples_per_period")
+    frame_slab_diameters: float = Field(default=3.0, gt=0,
+        description="thickness of the frames' slab |y| < half of it, in particle diameters")
+    contacts_in_snapshots: bool = Field(default=False,
+        description="the contact network (pairs, wall contacts, normal forces) at every snapshot, in contacts.nc")
+
+    @model_validator(mode="after")
+    def _frames_divide_samples(self):
+        if self.frames_per_period and self.samples_per_period % self.frames_per_period:
+            raise ValueError(f"frames_per_period = {self.frames_per_period} must divide samples_per_period = "
+                             f"{self.samples_per_period} (frames are taken at samples)")
+        return self
 
 
 class RunSpec(_Strict):

@@ -24,11 +24,23 @@ FILES = {
     "tracers": ("time", {"tracer": "tracer sets x output.tracers"}),
     "profiles": ("period", {"r2": "radial bins"}),
     "snapshots": ("snapshot", {"particle": "particles.count"}),
+    "fields": ("period", {"r": "annuli of the grid", "z": "cells in z, lab frame", "z_tube": "cells in z, tube frame"}),
+    "frames": ("frame", {"slab": None}),
+    "contacts": ("snapshot", {"pair": None, "wall_contact": None}),
 }
+# files written only when the spec asks for them: file -> the output field that does
+OPTIONAL = {"fields": "fields", "frames": "frames_per_period", "contacts": "contacts_in_snapshots"}
+# files stored compressed (zlib): large, and mostly repeated or empty cells
+COMPRESSED = {"fields", "frames", "contacts"}
+# a dimension of size None is a ragged one (CF contiguous ragged array): unlimited, its
+# records' lengths in a count variable on the record dimension with sample_dimension = it
 # file -> its own global attributes (CF discrete sampling geometry of the tracers)
 FILE_ATTRS = {"tracers": {"featureType": "trajectory"}}
 # (file, variable) -> attributes beyond units and long_name
-VARIABLE_ATTRS = {("tracers", "tracer"): {"cf_role": "trajectory_id"}}
+VARIABLE_ATTRS = {("tracers", "tracer"): {"cf_role": "trajectory_id"},
+                  ("frames", "slab_particles"): {"sample_dimension": "slab"},
+                  ("contacts", "pairs"): {"sample_dimension": "pair"},
+                  ("contacts", "wall_contacts"): {"sample_dimension": "wall_contact"}}
 
 
 @dataclass(frozen=True)
@@ -36,7 +48,7 @@ class Variable:
     file: str
     name: str
     dims: tuple
-    dtype: str  # "f8" or "i8"
+    dtype: str  # "f8", "i8", "f4" or "i4"
     units: str
     long_name: str
     source: str  # how it is computed: "device" (a reduction or gather on the device) or "host"
@@ -94,6 +106,55 @@ VARIABLES = (
     ] + [(n, ("snapshot", "particle"), "f8", u, ln, "device") for n, u, ln in _XYZ + _SPIN] + [
         ("contacts", ("snapshot", "particle"), "i8", "1", "particle-particle contacts of the particle", "host"),
     ])
+    + _vars("fields", [
+        ("period", ("period",), "i8", "1", "period number (0 = first period of the vibration)", "host"),
+        ("period_start", ("period",), "f8", "s", "start of the period over which the fields are averaged", "host"),
+        ("r", ("r",), "f8", "m", "distance of the cell's centre from the tube's axis (annuli of equal width)", "host"),
+        ("z", ("z",), "f8", "m", "height of the cell's centre, lab frame", "host"),
+        ("z_tube", ("z_tube",), "f8", "m", "height of the cell's centre above the tube's lower end, tube frame",
+         "host"),
+    ] + [(name + suffix, ("period", zdim, "r"), dtype, units, f"{text}, {frame}", "device")
+         for suffix, zdim, frame in (("", "z", "lab frame"), ("_tube_frame", "z_tube", "tube frame"))
+         for name, dtype, units, text in (
+             ("particle_samples", "i8", "1", "particles with their centre in the cell, summed over the period's samples"),
+             ("packing_fraction", "f8", "1", "solid volume fraction of the cell, mean over the period"),
+             ("mean_vr", "f8", "m s-1", "mean radial velocity in the cell over the period"),
+             ("mean_vtheta", "f8", "m s-1", "mean azimuthal velocity in the cell over the period"),
+             ("mean_vz", "f8", "m s-1", "mean vertical velocity in the cell over the period (tube frame: relative "
+                                        "to the tube)"),
+             ("granular_temperature", "f8", "m2 s-2", "one third of the variance of the velocity about the cell's "
+                                                    "mean at each sample (unbiased, n - 1), over the period"))])
+    + _vars("frames", [
+        ("frame", ("frame",), "i8", "1", "frame number", "host"),
+        ("time", ("frame",), "f8", "s", "simulated time since the vibration started", "host"),
+        ("tube_z", ("frame",), "f8", "m", "z of the tube's lower end", "host"),
+        ("slab_particles", ("frame",), "i8", "1", "particles in the slab in the frame (its run of the slab dimension)",
+         "device"),
+        ("slab_id", ("slab",), "i4", "1", "particle index", "device"),
+        ("slab_x", ("slab",), "f4", "m", "x position", "device"),
+        ("slab_z", ("slab",), "f4", "m", "z position", "device"),
+        ("slab_vz", ("slab",), "f4", "m s-1", "z velocity", "device"),
+    ])
+    + _vars("contacts", [
+        ("snapshot", ("snapshot",), "i8", "1", "snapshot number (as in snapshots.nc)", "host"),
+        ("time", ("snapshot",), "f8", "s", "simulated time since the vibration started", "host"),
+        ("pairs", ("snapshot",), "i8", "1", "particle-particle contacts in the snapshot (its run of the pair "
+                                           "dimension)", "host"),
+        ("wall_contacts", ("snapshot",), "i8", "1", "particle-wall contacts in the snapshot (its run of the "
+                                                   "wall_contact dimension)", "host"),
+        ("pair_i", ("pair",), "i8", "1", "lower particle index of the pair", "host"),
+        ("pair_j", ("pair",), "i8", "1", "higher particle index of the pair", "host"),
+        ("pair_normal_force", ("pair",), "f8", "N", "magnitude of the contact's normal force", "device"),
+        ("pair_tangential_force", ("pair",), "f8", "N", "magnitude of the contact's tangential force", "device"),
+        ("wall_particle", ("wall_contact",), "i8", "1", "particle index", "host"),
+        ("wall_index", ("wall_contact",), "i8", "1", "the wall's place in walls.json (0 = first)", "host"),
+        ("wall_normal_force", ("wall_contact",), "f8", "N", "magnitude of the contact's normal force", "device"),
+        ("wall_tangential_force", ("wall_contact",), "f8", "N", "magnitude of the contact's tangential force",
+         "device"),
+    ] + [(f"wall_point_{c}", ("wall_contact",), "f8", "m", f"{c} of the contact point on the particle's surface",
+          "device") for c in "xyz"]
+      + [(f"wall_force_{c}", ("wall_contact",), "f8", "N", f"{c} component of the contact's force on the particle",
+          "device") for c in "xyz"])
 )
 
 

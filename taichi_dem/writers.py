@@ -13,17 +13,20 @@ os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
 import netCDF4  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .variables import DEFINITIONS, FILE_ATTRS, FILES, VARIABLE_ATTRS, of_file  # noqa: E402
+from .variables import COMPRESSED, DEFINITIONS, FILE_ATTRS, FILES, VARIABLE_ATTRS, of_file  # noqa: E402
 
 
 class RecordFile:
     """A NetCDF file with one unlimited record dimension ``record_dim`` plus fixed dims.
 
     ``layout`` is its rows of the variable table (variables.py); variables whose dims lack the
-    record dimension are static and written once with ``write_static``.
+    record dimension are static and written once with ``write_static``. A fixed dimension of
+    size None is ragged (unlimited): each record appends its run of it, whose length a count
+    variable (attribute ``sample_dimension``) holds (CF contiguous ragged array).
     """
 
-    def __init__(self, path: Path, record_dim: str, fixed_dims: dict, layout: list, attrs: dict):
+    def __init__(self, path: Path, record_dim: str, fixed_dims: dict, layout: list, attrs: dict,
+                 compress: bool = False):
         self.path, self.record_dim = Path(path), record_dim
         if not self.path.exists():
             with netCDF4.Dataset(self.path, "w") as ds:
@@ -31,7 +34,7 @@ class RecordFile:
                 for name, size in fixed_dims.items():
                     ds.createDimension(name, size)
                 for v in layout:
-                    var = ds.createVariable(v.name, np.dtype(v.dtype), v.dims)
+                    var = ds.createVariable(v.name, np.dtype(v.dtype), v.dims, zlib=compress, complevel=4)
                     var.units, var.long_name = v.units, v.long_name
                     if v.name in DEFINITIONS:
                         var.definition = DEFINITIONS[v.name]
@@ -52,14 +55,20 @@ class RecordFile:
             old = ds.getncattr("history") if "history" in ds.ncattrs() else ""
             ds.setncattr("history", f"{old}\n{line}" if old else line)
 
+    def set_attrs(self, **attrs) -> None:
+        """Add global attributes."""
+        with netCDF4.Dataset(self.path, "a") as ds:
+            ds.setncatts(attrs)
+
     def write_static(self, **values) -> None:
         with netCDF4.Dataset(self.path, "a") as ds:
             for name, val in values.items():
                 ds[name][:] = val
 
     def append(self, **values) -> None:
-        """Append one record (arrays for the fixed dims, scalars otherwise); a failed open
-        (a reader in the way) is retried for a few seconds."""
+        """Append one record (arrays for the fixed dims, scalars otherwise; a variable on a
+        ragged dimension takes the record's run of it); a failed open (a reader in the way)
+        is retried for a few seconds."""
         for attempt in range(20):
             try:
                 ds = netCDF4.Dataset(self.path, "a")
@@ -69,33 +78,47 @@ class RecordFile:
                     raise
                 time.sleep(0.25)
         with ds:
-            k = len(ds.dimensions[self.record_dim])
+            start = {name: len(dim) for name, dim in ds.dimensions.items()}  # before this record
             for name, val in values.items():
-                ds[name][k, ...] = val
+                dim = ds[name].dimensions[0]
+                if dim == self.record_dim:
+                    ds[name][start[dim], ...] = val
+                elif len(val):
+                    ds[name][start[dim]:start[dim] + len(val)] = val
             ds.sync()
 
     def truncate(self, n: int) -> None:
-        """Keep the first ``n`` records (used on resume: drop what followed the checkpoint)."""
+        """Keep the first ``n`` records, and their runs of the ragged dimensions (used on
+        resume: drop what followed the checkpoint)."""
         if len(self) <= n:
             return
         tmp = self.path.with_suffix(".tmp.nc")
         with netCDF4.Dataset(self.path) as src, netCDF4.Dataset(tmp, "w") as dst:
+            keep = {self.record_dim: n}
+            for var in src.variables.values():
+                if "sample_dimension" in var.ncattrs():
+                    keep[var.sample_dimension] = int(np.sum(var[:n]))
             dst.setncatts({a: src.getncattr(a) for a in src.ncattrs()})
             for name, dim in src.dimensions.items():
                 dst.createDimension(name, None if dim.isunlimited() else len(dim))
             for name, var in src.variables.items():
-                out = dst.createVariable(name, var.dtype, var.dimensions)
+                filters = var.filters() or {}
+                out = dst.createVariable(name, var.dtype, var.dimensions, zlib=bool(filters.get("zlib")),
+                                         complevel=filters.get("complevel") or 4)
                 out.setncatts({a: var.getncattr(a) for a in var.ncattrs()})
-                if var.dimensions and var.dimensions[0] == self.record_dim:
-                    out[:n, ...] = var[:n, ...]
+                first = var.dimensions[0] if var.dimensions else None
+                if first in keep:
+                    if keep[first]:
+                        out[:keep[first], ...] = var[:keep[first], ...]
                 else:
                     out[:] = var[:]
         os.replace(tmp, self.path)
 
 
-def open_outputs(run_dir: Path, n_tracers: int, n_bins: int, n_particles: int, attrs: dict) -> dict:
-    """The run's four record files (created if absent), laid out by the variable table."""
-    sizes = {"tracer": n_tracers, "r2": n_bins, "particle": n_particles}
-    return {file: RecordFile(run_dir / f"{file}.nc", record, {d: sizes[d] for d in fixed}, of_file(file),
-                             {**attrs, **FILE_ATTRS.get(file, {})})
-            for file, (record, fixed) in FILES.items()}
+def open_outputs(run_dir: Path, files, sizes: dict, attrs: dict) -> dict:
+    """The run's record files ``files`` (names of the variable table's files; created if
+    absent), laid out by the table; ``sizes``: the fixed dimensions' sizes (ragged ones: None)."""
+    return {file: RecordFile(run_dir / f"{file}.nc", FILES[file][0],
+                             {d: None if size is None else sizes[d] for d, size in FILES[file][1].items()},
+                             of_file(file), {**attrs, **FILE_ATTRS.get(file, {})}, compress=file in COMPRESSED)
+            for file in files}

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from taichi_dem import variables
 from taichi_dem.constants import derive
 from taichi_dem.rundir import read_history
 from taichi_dem.schema import schema_text
@@ -18,7 +19,7 @@ from taichi_dem.system import Geometry, walls
 
 from conftest import PERIODS, REGISTRY, TINY, edited_spec, run_cli
 
-FILES = ("timeseries", "tracers", "profiles", "snapshots")
+FILES = tuple(variables.FILES)  # the tiny spec asks for every optional file
 
 
 def registry_entries():
@@ -89,7 +90,9 @@ def test_run_writes_documented_outputs(tiny_run):
     assert json.loads((tiny_run / "status.json").read_text())["state"] == "complete"
     sizes = {"timeseries": {"time": 21}, "tracers": {"time": 21, "tracer": 3},
              "profiles": {"period": 0, "r2": 2},
-             "snapshots": {"snapshot": 5, "particle": 1000}}  # t/T = 0, .1, .2, .3, .4
+             "snapshots": {"snapshot": 5, "particle": 1000},  # t/T = 0, .1, .2, .3, .4
+             "fields": {"period": 0, "r": 5, "z": 50, "z_tube": 55},
+             "frames": {"frame": 5}, "contacts": {"snapshot": 5}}  # ten frames per period
     for name in FILES:
         ds = xr.open_dataset(tiny_run / f"{name}.nc")
         for dim, size in sizes[name].items():

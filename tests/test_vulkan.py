@@ -12,7 +12,8 @@ from taichi_dem import backend, devices
 from conftest import PAPER, ROOT
 
 VULKAN = devices.vulkan_devices()
-GPU_TESTS = ["tests/test_collision.py", "tests/test_engine_invariants.py", "tests/test_gpu_scheme.py",
+GPU_TESTS = ["tests/test_collision.py", "tests/test_contact_network.py", "tests/test_engine_invariants.py",
+             "tests/test_fields.py", "tests/test_gpu_scheme.py",
              "tests/test_precision.py"]
 
 

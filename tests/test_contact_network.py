@@ -1,0 +1,91 @@
+"""The contact network (taichi_dem/contact_network.py): a settled bed's wall forces carry
+its weight, every touching pair is listed once with the law's force, and taking the
+network changes nothing of the run."""
+
+import numpy as np
+import pytest
+
+from taichi_dem.constants import derive
+from taichi_dem.contact_network import ContactNetwork
+from taichi_dem.filling import fill
+from taichi_dem.spec import load_spec
+from taichi_dem.system import build_engine
+
+from conftest import TINY
+
+pytestmark = pytest.mark.gpu_scheme
+SETTLE_STEPS = 6000  # after the filling's settling: the bed's kinetic energy falls below 1e-9 J
+
+
+def settled(cache_dir, *overrides):
+    """The tiny system's poured bed, at rest, tube still, after SETTLE_STEPS more steps."""
+    spec = load_spec(TINY, list(overrides))
+    c = derive(spec)
+    start = fill(spec, cache_dir)
+    eng = build_engine(spec, vibrating=False, consts=c)
+    eng.restore({**start, "steps": np.int64(0), "last_rebuild": np.int64(0)})
+    eng.refresh_forces()
+    eng.step(SETTLE_STEPS)
+    return spec, eng
+
+
+@pytest.fixture(scope="module")
+def frictional(cache_dir):
+    spec, eng = settled(cache_dir)
+    return spec, eng, ContactNetwork(eng)
+
+
+def test_wall_forces_carry_the_weight_of_a_settled_bed(frictional):
+    """Vertical balance: the walls' forces (floor, side wall's friction, tube) sum to the weight."""
+    spec, eng, net = frictional
+    st = eng.get_state()
+    out = net.take(st)
+    weight = st["mass"].sum() * spec.gravity
+    assert 0.5 * (st["mass"] * (st["v"] ** 2).sum(1)).sum() < 1e-3 * weight * spec.particles.diameter
+    assert out["wall_force"][:, 2].sum() == pytest.approx(weight, rel=0.01)
+    assert out["wall_normal_force"][out["wall_index"] == 0].sum() > 0.5 * weight  # the floor carries most
+
+
+def test_floor_alone_carries_the_weight_with_frictionless_walls(cache_dir):
+    spec, eng = settled(cache_dir, "friction.particle_wall.sliding=0", "friction.particle_wall.rolling=0")
+    st = eng.get_state()
+    out = ContactNetwork(eng).take(st)
+    weight = st["mass"].sum() * spec.gravity
+    floor = out["wall_index"] == 0
+    assert out["wall_normal_force"][floor].sum() == pytest.approx(weight, rel=0.03)
+    np.testing.assert_allclose(out["wall_tangential_force"], 0.0, atol=1e-12)
+    np.testing.assert_allclose(out["wall_force"][floor][:, 2], out["wall_normal_force"][floor], rtol=1e-12)
+
+
+def test_pairs_listed_once_with_the_laws_force(frictional):
+    spec, eng, net = frictional
+    st = eng.get_state()
+    out = net.take(st)
+    i, j = out["pair_i"], out["pair_j"]
+    assert np.all(i < j) and len(set(zip(i, j))) == len(i)  # each pair once
+    assert len(i) * 2 == eng.contact_counts(st).sum()  # every touching pair
+    d = np.linalg.norm(st["x"][j] - st["x"][i], axis=1)
+    delta = st["radius"][i] + st["radius"][j] - d
+    assert np.all(delta > 0)
+    c = derive(spec)
+    # docs/MODEL.md Eq. 3: F_n = max(0, k_n delta + (3/2) A_n k_n d(delta)/dt), k_n = rho sqrt(R_eff delta)
+    en = (st["x"][j] - st["x"][i]) / d[:, None]
+    k_n = c.hertz_factor * np.sqrt(0.5 * st["radius"][i] * delta)
+    delta_dot = -np.einsum("ij,ij->i", st["v"][j] - st["v"][i], en)
+    law = np.maximum(0.0, k_n * delta + 1.5 * c.damping_normal * k_n * delta_dot)
+    np.testing.assert_allclose(out["pair_normal_force"], law, rtol=1e-9, atol=1e-12 * law.max())
+    assert np.all(out["pair_tangential_force"] <= spec.friction.particle_particle.sliding
+                  * out["pair_normal_force"] * (1 + 1e-9) + 1e-15)  # Coulomb
+
+
+def test_taking_the_network_changes_nothing(cache_dir):
+    a_spec, a = settled(cache_dir)
+    _, b = settled(cache_dir)
+    net = ContactNetwork(b)
+    for _ in range(3):
+        a.step(50)
+        b.step(50)
+        net.take(b.get_state())
+    sa, sb = a.get_state(), b.get_state()
+    for key in ("x", "v", "w", "contact_history", "wall_history"):
+        assert np.array_equal(sa[key], sb[key]), key
