@@ -4,7 +4,6 @@ in float32 and their ids, in memory-slot order. The gather is a compaction by fi
 slots (counts per block, offsets in block order, then each block writes its members in slot
 order), so a frame is the same on every run and backend."""
 
-import numpy as np
 import taichi as ti
 
 

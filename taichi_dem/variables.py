@@ -116,7 +116,8 @@ VARIABLES = (
     ] + [(name + suffix, ("period", zdim, "r"), dtype, units, f"{text}, {frame}", "device")
          for suffix, zdim, frame in (("", "z", "lab frame"), ("_tube_frame", "z_tube", "tube frame"))
          for name, dtype, units, text in (
-             ("particle_samples", "i8", "1", "particles with their centre in the cell, summed over the period's samples"),
+             ("particle_samples", "i8", "1",
+              "particles with their centre in the cell, summed over the period's samples"),
              ("packing_fraction", "f8", "1", "solid volume fraction of the cell, mean over the period"),
              ("mean_vr", "f8", "m s-1", "mean radial velocity in the cell over the period"),
              ("mean_vtheta", "f8", "m s-1", "mean azimuthal velocity in the cell over the period"),
