@@ -1,0 +1,59 @@
+"""The run's flow outputs: fields.nc (every particle of every sample in the grid once per
+frame), frames.nc (the slab of the snapshot at the same instant) and contacts.nc (the
+snapshot's contacts)."""
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from taichi_dem.spec import load_spec
+
+from conftest import TINY
+
+
+def test_fields_hold_every_particle_of_every_sample(analysis_run):
+    spec = load_spec(TINY)
+    f = xr.open_dataset(analysis_run / "fields.nc")
+    assert f.sizes["period"] == 1
+    per_period = spec.particles.count * spec.output.samples_per_period
+    for suffix in ("", "_tube_frame"):
+        assert int(f["particle_samples" + suffix].sum()) == per_period
+    # the packing fraction integrates to the particles' volume
+    edges = np.arange(f.sizes["r"] + 1) * f.attrs["cell_width_r_m"]
+    cell = math.pi * np.diff(edges**2) * f.attrs["cell_height_m"]
+    volume = (f.packing_fraction.isel(period=0) * cell).sum().item()
+    assert volume == pytest.approx(spec.particles.count * math.pi / 6 * spec.particles.diameter**3, rel=1e-12)
+    bed = f.packing_fraction.isel(period=0).where(f.z < 0.0, drop=True)  # below the tube, inside the bed
+    assert 0.45 < float(bed.isel(z=slice(1, None)).mean()) < 0.7
+    for name in ("mean_vz", "granular_temperature", "mean_vz_tube_frame"):
+        assert np.isfinite(f[name].isel(period=0).where(f["particle_samples"].isel(period=0) > 100)).any()
+
+
+def test_frames_are_the_snapshots_slab(tiny_run):
+    frames = xr.open_dataset(tiny_run / "frames.nc")
+    snaps = xr.open_dataset(tiny_run / "snapshots.nc")
+    half = frames.attrs["slab_half_width_m"]
+    assert half == 0.5 * load_spec(TINY).output.frame_slab_diameters * load_spec(TINY).particles.diameter
+    ends = np.concatenate([[0], np.cumsum(frames.slab_particles.values)])
+    for k, t in enumerate(frames.time.values):
+        s = snaps.sel(snapshot=int(np.argmin(np.abs(snaps.time.values - t))))
+        assert float(s.time) == t
+        ids = frames.slab_id.values[ends[k]:ends[k + 1]]
+        inside = np.nonzero(np.abs(s.y.values) < half)[0]
+        np.testing.assert_array_equal(np.sort(ids), inside)
+        for name in ("x", "z", "vz"):
+            np.testing.assert_array_equal(frames[f"slab_{name}"].values[ends[k]:ends[k + 1]],
+                                          s[name].values[ids].astype(np.float32))
+
+
+def test_contacts_are_the_snapshots(tiny_run):
+    c = xr.open_dataset(tiny_run / "contacts.nc")
+    snaps = xr.open_dataset(tiny_run / "snapshots.nc")
+    np.testing.assert_array_equal(c.time, snaps.time)
+    ends = np.concatenate([[0], np.cumsum(c.pairs.values)])
+    for k in range(c.sizes["snapshot"]):
+        i, j = c.pair_i.values[ends[k]:ends[k + 1]], c.pair_j.values[ends[k]:ends[k + 1]]
+        per_particle = np.bincount(np.concatenate([i, j]), minlength=snaps.sizes["particle"])
+        np.testing.assert_array_equal(per_particle, snaps.contacts.isel(snapshot=k))
