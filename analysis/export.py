@@ -6,6 +6,11 @@ ParaView and OVITO.
   moment (``walls_NNNN.vtu``: the silo's floor and side and the tube as surfaces, the tube
   where it stood), each series collected in a ``.pvd`` file that ParaView opens as one
   dataset over time. Surfaces are the walls' outlines (walls.json) revolved about the axis.
+  If the run holds its contact network (contacts.nc, ``output.contacts_in_snapshots``), the
+  force chains too (``contacts_NNNN.vtu`` in ``contacts.pvd``): a line per contact, between
+  the two centres or from the centre to the wall's contact point, with cell data
+  normal_force, tangential_force [N] and wall (-1 for a particle pair, else the wall's place
+  in walls.json); colour by normal_force (Tube filter for thickness).
 - ``dump``: a LAMMPS text dump (``particles.dump``, every snapshot a frame; columns id type
   x y z vx vy vz wx wy wz radius contacts) that OVITO reads with radius as the particles'
   radius.
@@ -23,7 +28,7 @@ from taichi_dem.cli import make_parser
 
 from .load import load_run
 
-VTK_VERTEX, VTK_QUAD = 1, 9
+VTK_VERTEX, VTK_LINE, VTK_QUAD = 1, 3, 9
 SEGMENTS = 48  # around the axis, for revolved wall surfaces
 
 
@@ -39,14 +44,15 @@ def _array(name: str, values: np.ndarray, components: int = 1) -> str:
 
 
 def write_vtu(path: Path, points: np.ndarray, connectivity: np.ndarray, offsets: np.ndarray, cell_type: int,
-              point_data: dict) -> None:
+              point_data: dict, cell_data: dict | None = None) -> None:
     """An UnstructuredGrid of cells of one ``cell_type`` given as VTK's connectivity and offsets."""
     arrays = "".join(_array(name, v, 1 if v.ndim == 1 else v.shape[1]) for name, v in point_data.items())
+    cells = "".join(_array(name, v, 1 if v.ndim == 1 else v.shape[1]) for name, v in (cell_data or {}).items())
     path.write_text(
         '<?xml version="1.0"?>\n<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" '
         'header_type="UInt32">\n<UnstructuredGrid>\n'
         f'<Piece NumberOfPoints="{len(points)}" NumberOfCells="{len(offsets)}">\n'
-        f'<PointData>{arrays}</PointData>\n'
+        f'<PointData>{arrays}</PointData>\n<CellData>{cells}</CellData>\n'
         f'<Points>{_array("Points", np.asarray(points, dtype=np.float64), 3)}</Points>\n'
         f'<Cells>{_array("connectivity", np.asarray(connectivity, dtype=np.int64))}'
         f'{_array("offsets", np.asarray(offsets, dtype=np.int64))}'
@@ -134,7 +140,41 @@ def export_vtu(run, out: Path) -> list:
         surfaces.append((t, wname))
     write_pvd(out / "particles.pvd", particles)
     write_pvd(out / "walls.pvd", surfaces)
-    return ["particles.pvd", "walls.pvd"] + [n for _, n in particles + surfaces]
+    chains = export_contacts(run, out) if (run.path / "contacts.nc").exists() else []
+    return ["particles.pvd", "walls.pvd"] + (["contacts.pvd"] if chains else []) + [
+        n for _, n in particles + surfaces + chains]
+
+
+def contact_lines(snap, net) -> tuple:
+    """(points, connectivity, cell data) of one snapshot's contact network: the particle
+    centres, then the wall contact points; a line per pair, then one per wall contact."""
+    x = np.column_stack([snap[k].values for k in ("x", "y", "z")])
+    wall_points = np.column_stack([net[f"wall_point_{c}"].values for c in "xyz"])
+    n, m = len(x), len(wall_points)
+    pairs = np.column_stack([net.pair_i.values, net.pair_j.values])
+    walls = np.column_stack([net.wall_particle.values, n + np.arange(m)])
+    data = {"normal_force": np.concatenate([net.pair_normal_force.values, net.wall_normal_force.values]),
+            "tangential_force": np.concatenate([net.pair_tangential_force.values, net.wall_tangential_force.values]),
+            "wall": np.concatenate([np.full(len(pairs), -1, dtype=np.int64), net.wall_index.values.astype(np.int64)])}
+    return np.concatenate([x, wall_points]), np.concatenate([pairs, walls]).astype(np.int64), data
+
+
+def export_contacts(run, out: Path) -> list:
+    """contacts_NNNN.vtu per snapshot of contacts.nc (module docstring); [(time, file)]."""
+    import xarray as xr
+
+    net = xr.load_dataset(run.path / "contacts.nc")
+    pair_end, wall_end = (np.concatenate([[0], np.cumsum(net[c].values)]) for c in ("pairs", "wall_contacts"))
+    written = []
+    for k in range(net.sizes["snapshot"]):
+        number = int(net.snapshot.values[k])
+        part = net.isel(pair=slice(pair_end[k], pair_end[k + 1]), wall_contact=slice(wall_end[k], wall_end[k + 1]))
+        points, lines, data = contact_lines(run.snapshots.isel(snapshot=number), part)
+        name = f"contacts_{number:04d}.vtu"
+        write_vtu(out / name, points, lines.ravel(), 2 * np.arange(1, len(lines) + 1), VTK_LINE, {}, data)
+        written.append((float(net.time.values[k]), name))
+    write_pvd(out / "contacts.pvd", written)
+    return written
 
 
 def export_dump(run, out: Path) -> list:
@@ -174,7 +214,8 @@ def main(argv=None) -> int:
     p = make_parser(
         "analysis.export", "export",
         "A run's snapshots for ParaView (vtu: a .pvd time series of .vtu particles and of the\n"
-        "walls, the tube where it stood) or OVITO (dump: a LAMMPS text dump with radius,\n"
+        "walls, the tube where it stood, and the force chains if the run holds contacts.nc) or\n"
+        "OVITO (dump: a LAMMPS text dump with radius,\n"
         "velocity, angular velocity and contacts per particle).",
         examples=[("runs/quick_baseline --format vtu", "particles.pvd and walls.pvd in runs/quick_baseline/export-vtu"),
                   ("runs/quick_baseline --format dump --out dump/", "dump/particles.dump for OVITO")],

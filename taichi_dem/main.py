@@ -15,7 +15,8 @@ COMMANDS = {  # command -> (module, one line of help); module None: not availabl
     "sweep": ("taichi_dem.sweep", "the runs of a sweep file on dask.distributed (extra: taichi_dem[sweep])"),
     "report": ("analysis.report", "figures and summary.json of run or sweep directories"),
     "schema": ("taichi_dem.schema", "write (or --check) registry/schema.json, the JSON Schema of a run spec"),
-    "export": ("analysis.export", "a run's snapshots for ParaView (.pvd/.vtu) or OVITO (LAMMPS dump)"),
+    "export": ("analysis.export", "a run's snapshots for ParaView (.pvd/.vtu, force chains) or OVITO (LAMMPS dump)"),
+    "animate": ("analysis.animate", "a run's animation (MP4 or GIF) from its frames: the slab by v_z, H_c(t) beneath"),
 }
 
 

@@ -67,6 +67,39 @@ def test_vtu_walls_move_with_the_tube(tiny_run, tmp_path):
     assert np.ptp(lows) > 1e-3  # it moved
 
 
+def test_force_chains_read_by_vtk_and_meshio(tiny_run, tmp_path):
+    """contacts_NNNN.vtu: a line per contact of contacts.nc, between the right points, with its forces."""
+    out = tmp_path / "vtu"
+    assert export_main([str(tiny_run), "--format", "vtu", "--out", str(out)]) == 0
+    net = xr.open_dataset(tiny_run / "contacts.nc")
+    steps = ET.parse(out / "contacts.pvd").getroot().findall(".//DataSet")
+    assert len(steps) == net.sizes["snapshot"]
+    k = len(steps) - 1
+    _snap, x = snapshot(tiny_run, k)
+    pairs, walls = int(net.pairs[k]), int(net.wall_contacts[k])
+    p0, w0 = int(net.pairs[:k].sum()), int(net.wall_contacts[:k].sum())
+    mesh = meshio.read(out / steps[k].get("file"))
+    lines = mesh.cells_dict["line"]
+    assert len(lines) == pairs + walls and pairs > 0 and walls > 0
+    ends = mesh.points[lines]
+    np.testing.assert_array_equal(ends[:pairs, 0], x[net.pair_i.values[p0:p0 + pairs]])
+    np.testing.assert_array_equal(ends[:pairs, 1], x[net.pair_j.values[p0:p0 + pairs]])
+    np.testing.assert_array_equal(ends[pairs:, 0], x[net.wall_particle.values[w0:w0 + walls]])
+    np.testing.assert_array_equal(ends[pairs:, 1, 2], net.wall_point_z.values[w0:w0 + walls])
+    force = np.concatenate([net.pair_normal_force.values[p0:p0 + pairs], net.wall_normal_force.values[w0:w0 + walls]])
+    np.testing.assert_array_equal(mesh.cell_data["normal_force"][0].ravel(), force)
+    from vtk.util.numpy_support import vtk_to_numpy
+
+    reader = vtk.vtkXMLUnstructuredGridReader()
+    reader.SetFileName(str(out / steps[k].get("file")))
+    reader.Update()
+    grid = reader.GetOutput()
+    assert grid.GetNumberOfCells() == pairs + walls
+    np.testing.assert_array_equal(vtk_to_numpy(grid.GetCellData().GetArray("normal_force")), force)
+    wall = vtk_to_numpy(grid.GetCellData().GetArray("wall"))
+    assert (wall[:pairs] == -1).all() and set(wall[pairs:]) <= {0, 1, 2}
+
+
 def test_dump_read_by_ovito(tiny_run, tmp_path):
     ovito_io = pytest.importorskip("ovito.io")
     out = tmp_path / "dump"

@@ -19,7 +19,8 @@ from taichi_dem.sweep_spec import run_id
 from conftest import REGISTRY, ROOT
 
 MODULES = {"run": "taichi_dem.run", "collide": "taichi_dem.collide", "sweep": "taichi_dem.sweep",
-           "report": "analysis.report", "schema": "taichi_dem.schema", "export": "analysis.export"}
+           "report": "analysis.report", "schema": "taichi_dem.schema", "export": "analysis.export",
+           "animate": "analysis.animate"}
 SCHEMA = REGISTRY / "schema.json"
 
 
