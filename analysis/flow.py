@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 
 from .profiles import _stage_selections
+from .stages import Stage
 
 FRAME_SUFFIX = {"lab": "", "tube": "_tube_frame"}
 VELOCITIES = ("mean_vr", "mean_vtheta", "mean_vz")
@@ -76,13 +77,14 @@ def fig_convection(run, by_stage: xr.Dataset, z_range=None, min_samples: int = 5
     """Per stage (columns), in the (r, z) half-plane: the packing fraction (top row) and the
     solids' flux (bottom row): its vertical component phi v_z in colour (red up, blue down;
     each panel's scale symmetric at its 95th percentile) and its direction phi (v_r, v_z) as
-    arrows of one length, every other cell in z, where the flux exceeds a twentieth of that
-    scale. Cells with fewer than ``min_samples`` particle samples are left blank."""
+    arrows of one length (every other cell in z, at most about 40 rows), where the flux
+    exceeds a twentieth of that scale. Cells with fewer than ``min_samples`` particle samples are left blank."""
     frame = by_stage.attrs.get("frame", "tube")
     r, z = by_stage.r.values * 1e3, by_stage.z.values * 1e3
     dr, dz = (r[1] - r[0]) if len(r) > 1 else 1.0, z[1] - z[0]
     r_edges, z_edges = np.append(r - 0.5 * dr, r[-1] + 0.5 * dr), np.append(z - 0.5 * dz, z[-1] + 0.5 * dz)
-    stride = max(1, int(round(dr / dz))) * 2  # arrows every other cell width in z
+    span = (z_range[1] - z_range[0]) * 1e3 if z_range is not None else z[-1] - z[0]
+    stride = max(2 * max(1, int(round(dr / dz))), int(round(span / dz / 40)))  # at most ~40 rows of arrows
     nst = by_stage.sizes["stage"]
     fig, axes = plt.subplots(2, nst, figsize=(2.9 * nst + 1.6, 9.0), sharey=True, sharex=True, squeeze=False,
                              layout="constrained")
@@ -119,4 +121,25 @@ def fig_convection(run, by_stage: xr.Dataset, z_range=None, min_samples: int = 5
     return fig
 
 
-__all__ = ["load_fields", "frame_fields", "pool_periods", "stage_fields", "fig_convection"]
+def convection_figures(run, stages) -> list:
+    """[(name, figure)] of the convection figure in the tube's and the lab's frame, pooled by
+    ``stages`` (one "whole run" stage for a run shorter than three periods), from the floor to
+    five diameters above the column's highest surface; [] without fields.nc or a whole period."""
+    if not (run.path / "fields.nc").exists():
+        return []
+    fields = load_fields(run)
+    if fields.sizes["period"] == 0:
+        return []
+    end = float(run.series.time[-1])
+    if end < 3 * run.period:
+        stages = [Stage("whole run", 0.0, end)]
+    top = float(np.nanmax(run.series.column_height.values)) + 5 * run.diameter
+    bottom, rest = run.spec["silo"]["bottom"], run.spec["tube"]["bottom"]
+    out = []
+    for frame, shift in (("tube", rest), ("lab", 0.0)):
+        by_stage = stage_fields(frame_fields(fields, frame), stages)
+        out.append((f"fig5_convection_{frame}", fig_convection(run, by_stage, (bottom - shift, top - shift))))
+    return out
+
+
+__all__ = ["load_fields", "frame_fields", "pool_periods", "stage_fields", "fig_convection", "convection_figures"]

@@ -14,6 +14,7 @@ import numpy as np
 from taichi_dem.cli import make_parser
 
 from .figures import fig_column_height, fig_comparison, fig_profiles, fig_snapshot, fig_tracers
+from .flow import convection_figures
 from .heights import steady_state
 from .load import load_run, load_runs, run_labels
 from .profiles import stage_profile_errors, stage_profiles
@@ -96,6 +97,7 @@ def report_run(run_dir: Path, out: Path) -> dict:
                ("fig3_tracers", fig_tracers(run, window))]
     if profs is not None:
         figures.append(("fig4_profiles", fig_profiles(profs, run, errors)))
+    figures += convection_figures(run, stages)
     for name, fig in figures:
         path = out / f"{name}.png"
         fig.savefig(path)

@@ -16,7 +16,8 @@ NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 def test_report_writes_every_figure_and_a_summary(analysis_run, tmp_path):
     out = tmp_path / "report"
     assert report_main([str(analysis_run), "--out", str(out)]) == 0
-    for name in ("fig1_snapshot", "fig2_column_height", "fig3_tracers", "fig4_profiles"):
+    for name in ("fig1_snapshot", "fig2_column_height", "fig3_tracers", "fig4_profiles", "fig5_convection_tube",
+                 "fig5_convection_lab"):
         png = out / f"{name}.png"
         assert png.stat().st_size > 10_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     summary = json.loads((out / "summary.json").read_text())
