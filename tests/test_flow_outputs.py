@@ -57,3 +57,20 @@ def test_contacts_are_the_snapshots(tiny_run):
         i, j = c.pair_i.values[ends[k]:ends[k + 1]], c.pair_j.values[ends[k]:ends[k + 1]]
         per_particle = np.bincount(np.concatenate([i, j]), minlength=snaps.sizes["particle"])
         np.testing.assert_array_equal(per_particle, snaps.contacts.isel(snapshot=k))
+
+
+def test_force_chain_analysis(tiny_run):
+    import analysis as an
+    from analysis.chains import fig_force_chains, load_contacts, network, wall_support
+
+    run = an.load_run(tiny_run)
+    contacts = load_contacts(run)
+    support = wall_support(run, contacts)
+    spec = load_spec(TINY)
+    weight = spec.particles.count * math.pi / 6 * spec.particles.diameter**3 * spec.particles.density * spec.gravity
+    np.testing.assert_allclose(support.weight, weight, rtol=1e-12)
+    assert (support.column_weight > 0).all() and (support.column_weight < weight).all()
+    last = network(contacts, contacts.sizes["snapshot"] - 1)
+    assert last.sizes["pair"] == int(contacts.pairs[-1])
+    fig = fig_force_chains(run)
+    assert len(fig.axes[0].collections[0].get_segments()) > 0
