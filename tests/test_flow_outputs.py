@@ -10,7 +10,7 @@ import xarray as xr
 
 from taichi_dem.spec import load_spec
 
-from conftest import TINY
+from conftest import TINY, run_cli
 
 
 def test_fields_hold_every_particle_of_every_sample(analysis_run):
@@ -74,3 +74,16 @@ def test_force_chain_analysis(tiny_run):
     assert last.sizes["pair"] == int(contacts.pairs[-1])
     fig = fig_force_chains(run)
     assert len(fig.axes[0].collections[0].get_segments()) > 0
+
+
+def test_fields_do_not_depend_on_threads_or_the_runs_length(analysis_run, tmp_path):
+    """One period on one thread (its own packing) against the first period of the 1.2-period
+    run on two threads: the same fields to the bit."""
+    out = tmp_path / "one_period"
+    res = run_cli("--out", str(out), "--set", "vibration.periods=1", "--threads", "1", "--cache",
+                  str(tmp_path / "own-cache"))
+    assert res.returncode == 0, res.stderr
+    a, b = xr.open_dataset(analysis_run / "fields.nc"), xr.open_dataset(out / "fields.nc")
+    assert b.sizes["period"] == 1
+    for name in a.data_vars:
+        assert np.array_equal(a[name].isel(period=0).values, b[name].isel(period=0).values, equal_nan=True), name
