@@ -8,6 +8,7 @@ GIF with Pillow. Exit codes: 0 written, 2 bad input (not a run directory, no fra
 empty selection, MP4 without ffmpeg).
 """
 
+import argparse
 import shutil
 import sys
 from pathlib import Path
@@ -140,7 +141,7 @@ def _periods(text: str):
     try:
         return float(a), float(b)
     except ValueError:
-        raise SystemExit(f"error: --periods {text!r}: expected A:B, two numbers of periods") from None
+        raise argparse.ArgumentTypeError(f"{text!r}: expected A:B, two numbers of periods") from None
 
 
 def main(argv=None) -> int:
