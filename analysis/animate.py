@@ -70,7 +70,7 @@ def animate(run_dir: Path, out: Path, periods=None, every: int = 1, fps: int = 1
         raise ValueError("no frames in the selection")
     runs = frame_slices(frames)
     x, z, vz = (frames[f"slab_{k}"].values for k in ("x", "z", "vz"))
-    lim = float(np.percentile(np.abs(vz), 98)) or 0.05
+    lim = (float(np.percentile(np.abs(vz), 98)) if vz.size else 0.0) or 0.05  # every slab empty: any scale
     series = run.series
     top = float(np.nanmax(series.column_height.values)) + 6 * d
     bottom = run.spec["silo"]["bottom"]

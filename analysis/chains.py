@@ -22,6 +22,20 @@ def network(contacts: xr.Dataset, k: int) -> xr.Dataset:
                          wall_contact=slice(wall_end[k], wall_end[k + 1]))
 
 
+def lateral_period(run) -> float:
+    """The periodic cell's side (periodic lateral control), else 0."""
+    return 2.0 * run.series.attrs["lateral_reach_m"] if run.spec["controls"]["periodic_lateral"] else 0.0
+
+
+def partner_points(x: np.ndarray, i: np.ndarray, j: np.ndarray, period: float) -> np.ndarray:
+    """Where each pair's second centre is drawn: x_j, or its periodic image nearest x_i (so a
+    pair touching across the cell's boundary is a short line, not one across the cell)."""
+    shift = np.zeros((len(i), 3))
+    if period > 0.0:
+        shift[:, :2] = -period * np.round((x[j, :2] - x[i, :2]) / period)
+    return x[j] + shift
+
+
 def tube_wall_index(run) -> int:
     """The tube's place in walls.json (the wall the drive moves)."""
     return next(k for k, w in enumerate(run.walls) if w["kind"] == "AnnulusWall")
@@ -64,17 +78,19 @@ def fig_force_chains(run, k: int = -1, slab: float | None = None):
     snap = run.snapshots.isel(snapshot=int(net.snapshot))
     d = run.diameter
     slab = slab or 1.5 * d
-    x = np.column_stack([snap.x.values, snap.z.values]) * 1e3
+    xyz = np.column_stack([snap.x.values, snap.y.values, snap.z.values])
+    x = xyz[:, [0, 2]] * 1e3
     y = snap.y.values
     i, j = net.pair_i.values, net.pair_j.values
     keep = (np.abs(y[i]) < slab) & (np.abs(y[j]) < slab)
     p = net.wall_particle.values
     wall_keep = np.abs(y[p]) < slab
-    segs = np.concatenate([np.stack([x[i[keep]], x[j[keep]]], 1),
+    ends = partner_points(xyz, i[keep], j[keep], lateral_period(run))[:, [0, 2]] * 1e3
+    segs = np.concatenate([np.stack([x[i[keep]], ends], 1),
                            np.stack([x[p[wall_keep]], np.column_stack([net.wall_point_x.values[wall_keep],
                                                                       net.wall_point_z.values[wall_keep]]) * 1e3], 1)])
     force = np.concatenate([net.pair_normal_force.values[keep], net.wall_normal_force.values[wall_keep]])
-    high = float(np.percentile(force, 99)) if force.size else 1.0
+    high = (float(np.percentile(force, 99)) if force.size else 0.0) or 1.0
     order = np.argsort(force)  # strongest on top
     fig, ax = plt.subplots(figsize=(4.2, 8.0), layout="constrained")
     lines = LineCollection(segs[order], linewidths=0.3 + 2.2 * np.minimum(force[order] / high, 1.0),
@@ -102,4 +118,5 @@ def fig_force_chains(run, k: int = -1, slab: float | None = None):
     return fig
 
 
-__all__ = ["load_contacts", "network", "tube_wall_index", "wall_support", "fig_force_chains"]
+__all__ = ["load_contacts", "network", "lateral_period", "partner_points", "tube_wall_index", "wall_support",
+           "fig_force_chains"]

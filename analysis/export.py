@@ -26,6 +26,7 @@ import numpy as np
 
 from taichi_dem.cli import make_parser
 
+from .chains import lateral_period, partner_points
 from .load import load_run
 
 VTK_VERTEX, VTK_LINE, VTK_QUAD = 1, 3, 9
@@ -145,18 +146,26 @@ def export_vtu(run, out: Path) -> list:
         n for _, n in particles + surfaces + chains]
 
 
-def contact_lines(snap, net) -> tuple:
+def contact_lines(snap, net, period: float = 0.0) -> tuple:
     """(points, connectivity, cell data) of one snapshot's contact network: the particle
-    centres, then the wall contact points; a line per pair, then one per wall contact."""
+    centres, then the wall contact points, then the periodic images of partners across the
+    cell's boundary (``period``: the periodic cell's side, 0 for a silo); a line per pair,
+    then one per wall contact."""
     x = np.column_stack([snap[k].values for k in ("x", "y", "z")])
     wall_points = np.column_stack([net[f"wall_point_{c}"].values for c in "xyz"])
     n, m = len(x), len(wall_points)
-    pairs = np.column_stack([net.pair_i.values, net.pair_j.values])
+    i, j = net.pair_i.values, net.pair_j.values
+    ends = partner_points(x, i, j, period)
+    across = np.nonzero(np.any(ends != x[j], axis=1))[0]
+    second = j.copy()
+    second[across] = n + m + np.arange(len(across))
+    pairs = np.column_stack([i, second])
     walls = np.column_stack([net.wall_particle.values, n + np.arange(m)])
     data = {"normal_force": np.concatenate([net.pair_normal_force.values, net.wall_normal_force.values]),
             "tangential_force": np.concatenate([net.pair_tangential_force.values, net.wall_tangential_force.values]),
             "wall": np.concatenate([np.full(len(pairs), -1, dtype=np.int64), net.wall_index.values.astype(np.int64)])}
-    return np.concatenate([x, wall_points]), np.concatenate([pairs, walls]).astype(np.int64), data
+    points = np.concatenate([x, wall_points, ends[across]])
+    return points, np.concatenate([pairs, walls]).astype(np.int64), data
 
 
 def export_contacts(run, out: Path) -> list:
@@ -169,7 +178,7 @@ def export_contacts(run, out: Path) -> list:
     for k in range(net.sizes["snapshot"]):
         number = int(net.snapshot.values[k])
         part = net.isel(pair=slice(pair_end[k], pair_end[k + 1]), wall_contact=slice(wall_end[k], wall_end[k + 1]))
-        points, lines, data = contact_lines(run.snapshots.isel(snapshot=number), part)
+        points, lines, data = contact_lines(run.snapshots.isel(snapshot=number), part, lateral_period(run))
         name = f"contacts_{number:04d}.vtu"
         write_vtu(out / name, points, lines.ravel(), 2 * np.arange(1, len(lines) + 1), VTK_LINE, {}, data)
         written.append((float(net.time.values[k]), name))

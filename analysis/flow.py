@@ -3,8 +3,10 @@ pooled over a stage's periods with their spread, and the convection figure.
 
 A stage's field pools its periods sample-weighted: the packing fraction is the mean over
 the periods, a mean velocity the sum of (period mean x particle samples) over the sum of
-samples. The spread is the standard error of the per-period values over the stage's periods
-(each period one sample), NaN where fewer than two periods sampled the cell. The figure
+samples, the granular temperature likewise with its degrees of freedom (particle samples
+less occupied samples, Eq. 28), so that the pooled value is Eq. 28 over the stage. The
+spread is the standard error of the per-period values over the stage's periods (each
+period one sample), NaN where fewer than two periods sampled the cell. The figure
 draws the solids' flux phi * (v_r, v_z): in a steady flow it is divergence-free, so a
 closed circulation of it is a convection roll.
 """
@@ -30,8 +32,8 @@ def frame_fields(fields: xr.Dataset, frame: str = "tube") -> xr.Dataset:
     """One frame's fields under the lab frame's names, on a z coordinate (tube frame: the
     height above the tube's lower end)."""
     suffix = FRAME_SUFFIX[frame]
-    names = ("particle_samples", "packing_fraction", *VELOCITIES, "granular_temperature")
-    ds = xr.Dataset({name: fields[name + suffix] for name in names}, attrs=fields.attrs)
+    names = ("particle_samples", "occupied_samples", "packing_fraction", *VELOCITIES, "granular_temperature")
+    ds = xr.Dataset({name: fields[name + suffix] for name in names if name + suffix in fields}, attrs=fields.attrs)
     ds["period_start"] = fields["period_start"]
     if frame == "tube":
         ds = ds.rename({"z_tube": "z"})
@@ -48,8 +50,15 @@ def pool_periods(ds: xr.Dataset, periods) -> xr.Dataset:
     out = xr.Dataset(attrs=ds.attrs)
     out["particle_samples"] = total
     out["packing_fraction"] = part["packing_fraction"].mean("period")
-    for name in (*VELOCITIES, "granular_temperature"):
+    for name in VELOCITIES:
         out[name] = (part[name].fillna(0) * n).sum("period") / total.where(total > 0)
+    temperature = part["granular_temperature"]
+    if "occupied_samples" in part:  # Eq. 28's degrees of freedom
+        dof = n - part["occupied_samples"].fillna(0)
+    else:  # files written before they held them: weighted by samples where defined
+        dof = n.where(temperature.notnull(), 0)
+    dof_total = dof.sum("period")
+    out["granular_temperature"] = (temperature.fillna(0) * dof).sum("period") / dof_total.where(dof_total > 0)
     for name in ("mean_vz", "packing_fraction"):
         k = part[name].count("period")
         out[name + "_se"] = (part[name].std("period", ddof=1) / np.sqrt(k)).where(k >= 2)

@@ -10,7 +10,9 @@ height above the tube's lower end at the sample's instant; v_z relative to the t
 Per sample, each cell's particle count and its sums of v_r, v_theta, v_z and |v|^2
 (cylindrical components about the tube's axis) are taken on the device as 64-bit
 fixed-point integers (unit 2^-40 of m/s or m^2/s^2), so the atomics add exactly, in any order:
-the result is bitwise reproducible on every backend. The sample's sums then fold, cell by
+for a given state the sums do not depend on the thread count or the order of the atomics.
+They stay exact while a cell's sum at one sample is below 2^63 units (|v|^2 summed over the
+cell under 8e6 m^2/s^2, far beyond any granular flow; a NaN stops the run before). The sample's sums then fold, cell by
 cell, into the period's: counts, the samples at which the cell held a particle, velocity
 sums, and the squared velocity fluctuation about the cell's own mean at that sample,
 sum |v|^2 - |sum v|^2 / n. At the end of a period:
@@ -120,7 +122,7 @@ class FieldGrid:
 
     def take(self) -> dict:
         """The period's fields, by frame ("lab", "tube"), each cropped to its own z range:
-        particle_samples, packing_fraction, mean_vr, mean_vtheta, mean_vz,
+        particle_samples, occupied_samples, packing_fraction, mean_vr, mean_vtheta, mean_vz,
         granular_temperature (module docstring); then the sums restart."""
         count, occupied, sums = self.count.to_numpy(), self.occupied.to_numpy(), self.sums.to_numpy()
         edges = np.arange(self.nr + 1) * self.dr
@@ -134,6 +136,7 @@ class FieldGrid:
                 mean = s / c[..., None]
                 out[frame] = {
                     "particle_samples": count[f, :self.nz[f]],
+                    "occupied_samples": occupied[f, :self.nz[f]],
                     "packing_fraction": c * self.particle_volume / (cell * max(self.samples, 1)),
                     "mean_vr": mean[..., 0], "mean_vtheta": mean[..., 1], "mean_vz": mean[..., 2],
                     "granular_temperature": np.where(dof > 0, np.maximum(s[..., 3], 0.0) / (3.0 * dof), np.nan),

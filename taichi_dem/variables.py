@@ -114,15 +114,16 @@ VARIABLES = (
         ("z_tube", ("z_tube",), "f8", "m", "height of the cell's centre above the tube's lower end, tube frame",
          "host"),
     ] + [(name + suffix, ("period", zdim, "r"), dtype, units, f"{text}, {frame}", "device")
-         for suffix, zdim, frame in (("", "z", "lab frame"), ("_tube_frame", "z_tube", "tube frame"))
+         for suffix, zdim, frame, vz in (("", "z", "lab frame", ""), ("_tube_frame", "z_tube", "tube frame",
+                                                                   " relative to the tube"))
          for name, dtype, units, text in (
              ("particle_samples", "i8", "1",
               "particles with their centre in the cell, summed over the period's samples"),
+             ("occupied_samples", "i8", "1", "samples of the period at which the cell held a particle"),
              ("packing_fraction", "f8", "1", "solid volume fraction of the cell, mean over the period"),
              ("mean_vr", "f8", "m s-1", "mean radial velocity in the cell over the period"),
              ("mean_vtheta", "f8", "m s-1", "mean azimuthal velocity in the cell over the period"),
-             ("mean_vz", "f8", "m s-1", "mean vertical velocity in the cell over the period (tube frame: relative "
-                                        "to the tube)"),
+             ("mean_vz", "f8", "m s-1", f"mean vertical velocity{vz} in the cell over the period"),
              ("granular_temperature", "f8", "m2 s-2", "one third of the variance of the velocity about the cell's "
                                                     "mean at each sample (unbiased, n - 1), over the period"))])
     + _vars("frames", [

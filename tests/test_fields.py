@@ -106,29 +106,57 @@ def test_tube_frame_is_the_lab_frame_shifted(rotating):
     assert coords["z_tube"][-1] + 0.5 * grid.dz >= GEO.top - (GEO.tube_z_lo - 0.01)
 
 
-def test_device_sums_equal_exact_fixed_point(rotating):
-    """Integer sums are exact in any order: the device's period sums equal numpy's to the bit."""
-    p, vel, grid, out = rotating
+def exact_fields(p, vel, grid, frame, samples=2):
+    """Eqs. 26-28 in numpy from the same fixed-point integers, for ``samples`` equal samples."""
     r = np.hypot(p[:, 0], p[:, 1])
     vr = (p[:, 0] * vel[:, 0] + p[:, 1] * vel[:, 1]) / r
     vt = (p[:, 0] * vel[:, 1] - p[:, 1] * vel[:, 0]) / r
-    vz = vel[:, 2]
+    z, vz = (p[:, 2], vel[:, 2]) if frame == 0 else (p[:, 2] - TUBE_LO, vel[:, 2] - TUBE_VZ)
     kr = np.floor(r / grid.dr).astype(int)
-    kz = np.floor((p[:, 2] - GEO.bottom) / grid.dz).astype(int)
+    kz = np.floor((z - grid.z0[frame]) / grid.dz).astype(int)
     cell = kz * grid.nr + kr
-    fixed = {name: np.floor(val / QUANTUM + 0.5).astype(np.int64)
-             for name, val in (("vr", vr), ("vt", vt), ("vz", vz), ("v2", vr * vr + vt * vt + vz * vz))}
-    ncell = grid.nz[0] * grid.nr
-    sums = {name: np.zeros(ncell, np.int64) for name in fixed}
-    for name, val in fixed.items():
-        np.add.at(sums[name], cell, val)
+    ncell = grid.nz[frame] * grid.nr
     n = np.bincount(cell, minlength=ncell)
+    sums = {}
+    for name, val in (("vr", vr), ("vtheta", vt), ("vz", vz), ("v2", vr * vr + vt * vt + vz * vz)):
+        fixed = np.floor(val / QUANTUM + 0.5).astype(np.int64)
+        total = np.zeros(ncell, np.int64)
+        np.add.at(total, cell, fixed)  # integers: exact
+        sums[name] = total.astype(np.float64) * QUANTUM
+    out = {}
     with np.errstate(invalid="ignore", divide="ignore"):
-        vz_mean = (sums["vz"] * QUANTUM * 2) / (2 * n)  # two equal samples
-    expected = vz_mean.reshape(grid.nz[0], grid.nr)
-    got = out["lab"]["mean_vz"]
-    assert np.array_equal(np.isnan(got), np.isnan(expected))
-    assert np.array_equal(got[np.isfinite(got)], expected[np.isfinite(expected)])
+        fluct = np.zeros(ncell)
+        for _ in range(samples):  # the device's fold, sample after sample
+            fluct += np.where(n > 0, sums["v2"] - (sums["vr"] ** 2 + sums["vtheta"] ** 2 + sums["vz"] ** 2) / n, 0.0)
+        for name in ("vr", "vtheta", "vz"):
+            total = np.zeros(ncell)
+            for _ in range(samples):
+                total += np.where(n > 0, sums[name], 0.0)
+            out["mean_" + name] = total / (samples * n)
+        dof = samples * n - samples * (n > 0)
+        out["granular_temperature"] = np.where(dof > 0, np.maximum(fluct, 0.0) / (3.0 * dof), np.nan)
+    out["particle_samples"] = samples * n
+    return {k: v.reshape(grid.nz[frame], grid.nr) for k, v in out.items()}
+
+
+def test_device_sums_equal_exact_fixed_point(rotating):
+    """Integer sums are exact in any order: every field of both frames equals numpy's to the bit."""
+    p, vel, grid, out = rotating
+    for f, frame in enumerate(("lab", "tube")):
+        expected = exact_fields(p, vel, grid, f)
+        for name, val in expected.items():
+            got = out[frame][name]
+            assert np.array_equal(got, val, equal_nan=True), (frame, name)
+
+
+def test_a_cell_of_single_particles_has_no_temperature():
+    """One particle per cell and sample: no fluctuation about its own mean, so T is NaN, not 0."""
+    p = np.array([[0.1 * D, 0.0, GEO.bottom + 0.5 * D], [0.1 * D, 0.0, GEO.bottom + 3.5 * D]])
+    _grid, out = binned(p, np.array([[0.0, 0.1, 0.3], [0.2, 0.0, -0.1]]))
+    lab = out["lab"]
+    assert lab["particle_samples"][0, 0] == 2 and lab["occupied_samples"][0, 0] == 2
+    assert np.isnan(lab["granular_temperature"][0, 0])
+    assert lab["mean_vz"][0, 0] == pytest.approx(0.3, abs=QUANTUM)
 
 
 def test_state_and_restore_continue_the_period():

@@ -76,12 +76,16 @@ def test_force_chain_analysis(tiny_run):
     assert len(fig.axes[0].collections[0].get_segments()) > 0
 
 
-def test_fields_do_not_depend_on_threads_or_the_runs_length(analysis_run, tmp_path):
-    """One period on one thread (its own packing) against the first period of the 1.2-period
-    run on two threads: the same fields to the bit."""
+def test_fields_do_not_depend_on_threads_restarts_or_the_runs_length(analysis_run, tmp_path):
+    """0.6 periods on one thread (its own packing), extended to 1 period from its final
+    checkpoint (the period's field sums restored mid-period), against the first period of
+    the 1.2-period run on two threads: the same fields to the bit."""
     out = tmp_path / "one_period"
-    res = run_cli("--out", str(out), "--set", "vibration.periods=1", "--threads", "1", "--cache",
-                  str(tmp_path / "own-cache"))
+    common = ("--threads", "1", "--cache", str(tmp_path / "own-cache"))
+    res = run_cli("--out", str(out), "--set", "vibration.periods=0.6", *common)
+    assert res.returncode == 0, res.stderr
+    assert xr.open_dataset(out / "fields.nc").sizes["period"] == 0
+    res = run_cli("--out", str(out), "--set", "vibration.periods=0.6", "--extend", "1", *common)
     assert res.returncode == 0, res.stderr
     a, b = xr.open_dataset(analysis_run / "fields.nc"), xr.open_dataset(out / "fields.nc")
     assert b.sizes["period"] == 1
