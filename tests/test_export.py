@@ -100,6 +100,28 @@ def test_force_chains_read_by_vtk_and_meshio(tiny_run, tmp_path):
     assert (wall[:pairs] == -1).all() and set(wall[pairs:]) <= {0, 1, 2}
 
 
+def test_exported_floor_forces_carry_a_resting_beds_weight(tmp_path, cache_dir):
+    """A bed at rest (no drive, frictionless walls): in the exported force chains, the lines to
+    the floor carry the bed's weight."""
+    from taichi_dem.spec import load_spec
+
+    from conftest import TINY, run_cli
+
+    run_dir, out = tmp_path / "resting", tmp_path / "vtu"
+    sets = ("friction.particle_wall.sliding=0", "friction.particle_wall.rolling=0", "vibration.amplitude=0",
+            "vibration.periods=0.3", "output.snapshot_every_periods=0.3")
+    res = run_cli("--out", str(run_dir), *[a for s in sets for a in ("--set", s)])
+    assert res.returncode == 0, res.stderr
+    assert export_main([str(run_dir), "--format", "vtu", "--out", str(out)]) == 0
+    mesh = meshio.read(out / "contacts_0001.vtu")  # t = 0.3 T
+    wall = mesh.cell_data["wall"][0].ravel()
+    force = mesh.cell_data["normal_force"][0].ravel()
+    spec = load_spec(TINY)
+    p = spec.particles
+    weight = p.count * np.pi / 6 * p.diameter**3 * p.density * spec.gravity
+    assert force[wall == 0].sum() == pytest.approx(weight, rel=0.03)
+
+
 def test_dump_read_by_ovito(tiny_run, tmp_path):
     ovito_io = pytest.importorskip("ovito.io")
     out = tmp_path / "dump"
