@@ -129,7 +129,9 @@ def animate(run_dir: Path, out: Path, periods=None, every: int = 1, fps: int = 1
         writer = PillowWriter(fps=fps)
     else:
         plt.rcParams["animation.ffmpeg_path"] = exe
-        writer = FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p", "-crf", "28"])
+        # yuv420p (what players expect) needs an even width and height: pad by a pixel if odd
+        writer = FFMpegWriter(fps=fps, codec="libx264", extra_args=[
+            "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", "-crf", "28"])
     out.parent.mkdir(parents=True, exist_ok=True)
     anim.save(out, writer=writer, dpi=dpi)
     plt.close(fig)

@@ -24,7 +24,8 @@ def test_mp4_and_the_frame_selection(tiny_run, tmp_path):
     if ffmpeg_path() is None:
         pytest.skip("no ffmpeg: pip install imageio-ffmpeg (in the test extra)")
     out = tmp_path / "tiny.mp4"
-    assert main([str(tiny_run), "--out", str(out), "--periods", "0.1:0.3", "--every", "2"]) == 0
+    # dpi 73: an odd width and height, which the encoder's pixel format cannot take unpadded
+    assert main([str(tiny_run), "--out", str(out), "--periods", "0.1:0.3", "--every", "2", "--dpi", "73"]) == 0
     with open(out, "rb") as f:
         assert f.read(12)[4:8] == b"ftyp"  # an MP4 container
     frames = read_frames(tiny_run)
