@@ -51,6 +51,7 @@ def registry_entries():
 
 def test_one_version():
     assert taichi_dem.__version__ == pyproject_version()
+    assert re.search(r"^version: (\S+)$", (ROOT / "CITATION.cff").read_text(), re.M).group(1) == pyproject_version()
     assert not re.search(r"__version__\s*=\s*['\"]", (ROOT / "taichi_dem" / "__init__.py").read_text())
 
 
