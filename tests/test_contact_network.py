@@ -9,20 +9,24 @@ from taichi_dem.constants import derive
 from taichi_dem.contact_network import ContactNetwork
 from taichi_dem.filling import fill
 from taichi_dem.spec import load_spec
-from taichi_dem.system import build_engine
+from taichi_dem.system import build_engine, set_vibration
 
 from conftest import TINY
 
 SETTLE_STEPS = 6000  # after the filling's settling: the bed's kinetic energy falls below 1e-9 J
 
 
-def settled(cache_dir, *overrides):
-    """The tiny system's poured bed, at rest, tube still, after SETTLE_STEPS more steps."""
-    spec = load_spec(TINY, list(overrides))
+def settled(cache_dir, frictionless_silo=False):
+    """The tiny system's poured bed (the session's cached packing), tube still, after
+    SETTLE_STEPS more steps; with ``frictionless_silo``, the silo's floor and side wall lose
+    their friction first (control a, no drive)."""
+    spec = load_spec(TINY, ["controls.frictionless_silo=both", "vibration.amplitude=0"] if frictionless_silo else [])
     c = derive(spec)
     start = fill(spec, cache_dir)
     eng = build_engine(spec, vibrating=False, consts=c)
     eng.restore({**start, "steps": np.int64(0), "last_rebuild": np.int64(0)})
+    if frictionless_silo:
+        set_vibration(eng, spec, c, on=True)  # the control's walls; the drive's amplitude is 0
     eng.refresh_forces()
     eng.step(SETTLE_STEPS)
     return spec, eng
@@ -64,14 +68,16 @@ def test_wall_forces_carry_the_weight_of_a_settled_bed(frictional):
     assert out["wall_normal_force"][out["wall_index"] == 0].sum() > 0.5 * weight  # the floor carries most
 
 
-def test_floor_alone_carries_the_weight_with_frictionless_walls(cache_dir):
-    spec, eng = settled(cache_dir, "friction.particle_wall.sliding=0", "friction.particle_wall.rolling=0")
+def test_floor_alone_carries_the_weight_with_a_frictionless_silo(cache_dir):
+    """Control a's walls: the floor's normal forces carry the weight but what the tube's wall,
+    still frictional, holds (1.5 % here) and the residual motion; within 3 %."""
+    spec, eng = settled(cache_dir, frictionless_silo=True)
     st = eng.get_state()
     out = ContactNetwork(eng).take(st)
     weight = st["mass"].sum() * spec.gravity
-    floor = out["wall_index"] == 0
+    floor, side = out["wall_index"] == 0, out["wall_index"] == 1
     assert out["wall_normal_force"][floor].sum() == pytest.approx(weight, rel=0.03)
-    np.testing.assert_allclose(out["wall_tangential_force"], 0.0, atol=1e-12)
+    np.testing.assert_allclose(out["wall_tangential_force"][floor | side], 0.0, atol=1e-12)
     np.testing.assert_allclose(out["wall_force"][floor][:, 2], out["wall_normal_force"][floor], rtol=1e-12)
 
 
@@ -100,13 +106,16 @@ def test_pairs_listed_once_with_the_laws_force():
 
 @pytest.mark.gpu_scheme
 def test_taking_the_network_changes_nothing():
-    _, a = jammed()
-    _, b = jammed()
-    net = ContactNetwork(b)
+    """150 steps with the network taken every 50, then the same 150 from the same state without."""
+    _, eng = jammed()
+    start = eng.get_state()
+    net = ContactNetwork(eng)
     for _ in range(3):
-        a.step(50)
-        b.step(50)
-        net.take(b.get_state())
-    sa, sb = a.get_state(), b.get_state()
+        eng.step(50)
+        net.take(eng.get_state())
+    sb = eng.get_state()
+    eng.restore(start)  # bitwise continuation (tests/test_run.py's kill and resume)
+    eng.step(150)
+    sa = eng.get_state()
     for key in ("x", "v", "w", "contact_history", "wall_history"):
         assert np.array_equal(sa[key], sb[key]), key

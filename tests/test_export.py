@@ -101,14 +101,15 @@ def test_force_chains_read_by_vtk_and_meshio(tiny_run, tmp_path):
 
 
 def test_exported_floor_forces_carry_a_resting_beds_weight(tmp_path, cache_dir):
-    """A bed at rest (no drive, frictionless walls): in the exported force chains, the lines to
-    the floor carry the bed's weight."""
+    """A bed at rest (no drive, control a's frictionless silo, the session's packing): in the
+    exported force chains, the lines to the floor carry the bed's weight but what the tube's
+    frictional wall holds (measured: 0.98 of it), within 3 %."""
     from taichi_dem.spec import load_spec
 
     from conftest import TINY, run_cli
 
     run_dir, out = tmp_path / "resting", tmp_path / "vtu"
-    sets = ("friction.particle_wall.sliding=0", "friction.particle_wall.rolling=0", "vibration.amplitude=0",
+    sets = ("controls.frictionless_silo=both", "vibration.amplitude=0",
             "vibration.periods=0.3", "output.snapshot_every_periods=0.3")
     res = run_cli("--out", str(run_dir), *[a for s in sets for a in ("--set", s)])
     assert res.returncode == 0, res.stderr
