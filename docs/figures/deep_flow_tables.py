@@ -1,0 +1,56 @@
+"""The flow tables of docs/RESULTS.md ("The flow") from a deep-baseline run directory:
+the column's mean v_z per annulus in the tube frame and the wall layer's lag behind the
+centre, the lab frame at fixed heights, and the roll around the tube wall's lower edge; means
+and standard errors over two-period blocks (the period doubling's own period).
+
+    python docs/figures/deep_flow_tables.py RUN_DIR
+"""
+
+import sys
+
+import numpy as np
+
+import analysis as an
+from analysis.flow import frame_fields, load_fields
+
+WINDOWS = ((2, 20), (20, 40), (40, 70))
+
+
+def blocks(values: np.ndarray) -> np.ndarray:
+    """Means over consecutive pairs of periods (axis 0)."""
+    nb = len(values) // 2
+    return values[:2 * nb].reshape(nb, 2, *values.shape[1:]).mean(1)
+
+
+def fmt(b: np.ndarray) -> str:
+    return ", ".join(f"{m:.1f} ± {e:.1f}" for m, e in zip(b.mean(0), b.std(0, ddof=1) / np.sqrt(len(b))))
+
+
+def main(run_dir: str) -> None:
+    run = an.load_run(run_dir)
+    T, d = run.period, run.diameter
+    r_in, amplitude = run.series.attrs["tube_inner_radius_m"], run.spec["vibration"]["amplitude"]
+    fields = load_fields(run)
+    for frame, above in (("tube", 0.0), ("lab", run.spec["tube"]["bottom"] + amplitude)):
+        f = frame_fields(fields, frame)
+        start = f.period_start.values / T
+        n = f.particle_samples.where((f.r < r_in) & (f.z > above) & (f.particle_samples > 50))
+        vz = ((f.mean_vz * n).sum("z") / n.sum("z")).values[:, :3] * 1e3  # the tube's three annuli [mm/s]
+        print(f"{frame} frame, column mean v_z per annulus [mm/s], z > {above * 1e3:.2f} mm:")
+        for a, b in WINDOWS:
+            bl = blocks(vz[(start >= a) & (start < b)])
+            lag = bl[:, 2] - bl[:, 0]
+            print(f"  {a}-{b} T ({len(bl)} blocks): {fmt(bl)}; wall layer - centre "
+                  f"{lag.mean():.1f} ± {lag.std(ddof=1) / np.sqrt(len(lag)):.1f}")
+    f = frame_fields(fields, "tube")
+    start = f.period_start.values / T
+    print("tube frame, under the tube's end, 40-70 T, annuli 3.1 to 8.1 mm [mm/s]:")
+    for lo, hi in ((-3, 0), (-8, -3), (-15, -8)):
+        cells = (f.z > lo * d) & (f.z < hi * d) & (f.particle_samples > 50)
+        for comp in ("mean_vr", "mean_vz"):
+            flux = (f.packing_fraction * f[comp]).where(cells).mean("z").values[:, 2:7] * 1e3
+            print(f"  {-hi}-{-lo} d, phi {comp[5:]}: {fmt(blocks(flux[(start >= 40) & (start < 70)]))}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
