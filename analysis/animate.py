@@ -25,6 +25,7 @@ from matplotlib.collections import EllipseCollection  # noqa: E402
 
 from taichi_dem.cli import make_parser  # noqa: E402
 
+from .figures import draw_walls  # noqa: E402
 from .load import load_run  # noqa: E402
 
 
@@ -83,15 +84,7 @@ def animate(run_dir: Path, out: Path, periods=None, every: int = 1, fps: int = 1
     discs.set_clim(-lim, lim)
     ax.add_collection(discs)
     fig.colorbar(discs, ax=ax, label="$v_z$ [m/s]", shrink=0.8)
-    walls = []
-    for wall in run.walls:
-        for line in wall["outline"]:
-            xs = [p[0] * 1e3 for p in line]
-            zs = [(bottom if k == 0 else top) if p[1] is None else p[1] for k, p in enumerate(line)]
-            if wall["moves"]:
-                walls.append((ax.fill(xs, [v * 1e3 for v in zs], color="0.3")[0], np.array(zs)))
-            else:
-                ax.plot(xs, [v * 1e3 for v in zs], color="0.2", lw=2)
+    walls = draw_walls(ax, run, bottom, top)
     ax.set_xlim(-half * 1e3 - 1, half * 1e3 + 1)
     ax.set_ylim(bottom * 1e3 - 1, top * 1e3)
     ax.set_aspect("equal")

@@ -7,6 +7,8 @@ import numpy as np
 import xarray as xr
 from matplotlib.collections import LineCollection
 
+from .figures import draw_walls
+
 
 def load_contacts(run) -> xr.Dataset:
     path = run.path / "contacts.nc"
@@ -101,12 +103,7 @@ def fig_force_chains(run, k: int = -1, slab: float | None = None):
     shift = float(run.series.tube_z.sel(time=float(snap.time), method="nearest")) - run.spec["tube"]["bottom"]
     bottom = run.spec["silo"]["bottom"]
     top = float(np.nanmax(snap.z.values)) + 3 * d
-    for wall in run.walls:
-        for line in wall["outline"]:
-            xs = [q[0] * 1e3 for q in line]
-            zs = [((bottom if n == 0 else top) if q[1] is None else q[1] + (shift if wall["moves"] else 0.0)) * 1e3
-                  for n, q in enumerate(line)]
-            ax.fill(xs, zs, color="0.6") if wall["moves"] else ax.plot(xs, zs, color="0.2", lw=2)
+    draw_walls(ax, run, bottom, top, shift, tube_colour="0.6")
     half = run.series.attrs["lateral_reach_m"] * 1e3
     ax.set_xlim(-half - 1, half + 1)
     ax.set_ylim(bottom * 1e3 - 1, top * 1e3)

@@ -22,6 +22,25 @@ def shade_stages(ax, stages, period):
         seen.add(st.name)
 
 
+def draw_walls(ax, run, bottom: float, top: float, shift: float = 0.0, tube_colour: str = "0.3",
+               tube_label: str | None = None) -> list:
+    """The walls as their classes outline themselves in the plane y = 0 (walls.json), in mm:
+    fixed walls as lines, the moving tube filled and raised by ``shift``; open ends run from
+    ``bottom`` to ``top`` [m]. Returns (patch, z at rest [m]) of each moving fill, for
+    animations that move it."""
+    fills = []
+    for wall in run.walls:
+        for line in wall["outline"]:
+            xs = [p[0] * 1e3 for p in line]
+            zs = np.array([(bottom if k == 0 else top) if p[1] is None else p[1] for k, p in enumerate(line)])
+            if wall["moves"]:
+                patch = ax.fill(xs, (zs + shift) * 1e3, color=tube_colour, label=None if fills else tube_label)[0]
+                fills.append((patch, zs))
+            else:
+                ax.plot(xs, zs * 1e3, color="0.2", lw=2)
+    return fills
+
+
 def fig_snapshot(run, index=-1, slab=None):
     """Fig. 1: vertical cross-section (|y| < slab, default one diameter) of a snapshot,
     coloured by v_z, with the tube drawn at its position."""
@@ -47,17 +66,7 @@ def fig_snapshot(run, index=-1, slab=None):
     bottom = run.spec["silo"]["bottom"]
     top = float(np.nanmax(z)) * 1e3 + 5
     periodic = run.spec["controls"]["periodic_lateral"]
-    labelled = False
-    for wall in run.walls:  # as the wall classes outline themselves (walls.json)
-        dz = shift if wall["moves"] else 0.0
-        for line in wall["outline"]:
-            xs = [p[0] * 1e3 for p in line]
-            zs = [(bottom * 1e3 if k == 0 else top) if p[1] is None else (p[1] + dz) * 1e3 for k, p in enumerate(line)]
-            if wall["moves"]:
-                ax.fill(xs, zs, color="0.3", label=None if labelled else "tube")
-                labelled = True
-            else:
-                ax.plot(xs, zs, color="0.2", lw=2)
+    draw_walls(ax, run, bottom, top * 1e-3, shift, tube_label="tube")
     if periodic:
         for sgn in (-1, 1):
             ax.plot([sgn * half * 1e3] * 2, [bottom * 1e3, top], color="0.5", lw=1, ls=":")
