@@ -1,6 +1,7 @@
 """Does handling a fixed group of contacts per iteration in straight-line code pay on the CPU?
 
     python benchmarks/slp_check.py [--n 20000] [--group 4] [--steps 300] [--rounds 3] [--threads 2]
+                                   [--precision float64|mixed]
 
 The half list's pair loop (forces.py ``_slab_pairs``) walks each particle's slots one at a
 time. The variant walks them in groups of ``--group`` slots, each group unrolled at compile
@@ -27,7 +28,6 @@ def grouped_force_field(group: int):
     import taichi as ti
 
     from taichi_dem.forces import ForceField
-    from taichi_dem.types import vec3
 
     @ti.data_oriented
     class GroupedForceField(ForceField):
@@ -37,7 +37,7 @@ def grouped_force_field(group: int):
             first, last = self._slab_range(slab)
             for k in range(first, last):
                 i = self.nlist.cell_particles[k]
-                force, torque = vec3(0.0), vec3(0.0)
+                force, torque = self.vec(0.0), self.vec(0.0)
                 n = self.nlist.count[i]
                 for g in range((n + group - 1) // group):
                     for u in ti.static(range(group)):
@@ -61,6 +61,7 @@ def main(argv=None):
     p.add_argument("--steps", type=int, default=300)
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--precision", default="float64", choices=("float64", "mixed"))
     args = p.parse_args(argv)
     from taichi_dem import backend
 
@@ -70,7 +71,7 @@ def main(argv=None):
     from taichi_dem.constants import derive
     from taichi_dem.spec import load_spec
 
-    spec = load_spec(ROOT / "registry" / "paper_baseline.json")
+    spec = load_spec(ROOT / "registry" / "paper_baseline.json", [f"numerics.precision={args.precision}"])
     c = derive(spec)
     plain = build_bed(args.n, spec, c)
     plain.step(1000)

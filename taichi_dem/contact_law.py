@@ -2,15 +2,19 @@
 into the one Taichi function that every contact, particle or wall, calls.
 
 The law's per-contact history is the sub-models' histories side by side (tangential first,
-then rolling), an opaque float64 vector of ``history_width`` components whose signs under a
-swap of the partners are ``history_signs``.
+then rolling), an opaque vector of ``history_width`` components whose signs under a swap of
+the partners are ``history_signs``.
+
+The law computes in its type ``real`` (``numerics.precision``: float64, or float32 when
+mixed), the type of its parameters, arguments, results and stored history; the callers
+(forces.py) give it the contact's geometry, computed in float64, rounded once to ``real``.
 """
 
 import taichi as ti
 
 from .contact_models import KINDS, MODELS
 from .types import real as precision_type
-from .types import vec3, vector
+from .types import vector
 
 
 @ti.data_oriented
@@ -25,7 +29,7 @@ class ContactLaw:
                 raise ValueError(f"contact.{kind}: unknown sub-model {names[kind]!r} "
                                  f"(known: {', '.join(MODELS[kind])})")
         self.names = names
-        self.normal, self.damping, self.tangential, self.rolling = (MODELS[k][names[k]]() for k in KINDS)
+        self.normal, self.damping, self.tangential, self.rolling = (MODELS[k][names[k]](real) for k in KINDS)
         self.coefficients = {}
         for model in (self.normal, self.damping, self.tangential, self.rolling):
             self.coefficients.update(model.coefficients)
@@ -33,9 +37,10 @@ class ContactLaw:
         self.rolling_width = len(self.rolling.history)
         self.history_signs = tuple(self.tangential.history) + tuple(self.rolling.history)
         self.history_width = len(self.history_signs)
-        self.real = real  # the stored history's type (numerics.precision); the law computes in float64
+        self.real = real  # the law's arithmetic and history type (numerics.precision)
+        self.vec = vector(3, real)
         self.history_type = vector(self.history_width, real)
-        self.params = ti.types.struct(**{name: ti.f64 for name in self.coefficients}).field(shape=())
+        self.params = ti.types.struct(**{name: real for name in self.coefficients}).field(shape=())
 
     @classmethod
     def of(cls, spec) -> "ContactLaw":
@@ -48,12 +53,12 @@ class ContactLaw:
 
     @ti.func
     def _part(self, h, start: ti.template(), width: ti.template()):
-        return ti.Vector([h[start + c] for c in ti.static(range(width))], dt=ti.f64)
+        return ti.Vector([h[start + c] for c in ti.static(range(width))], dt=self.real)
 
     @ti.func
-    def force(self, en: vec3, delta: ti.f64, vc: vec3, w_rel: vec3, r_eff: ti.f64, i_eff: ti.f64,
-              hist, mu_s: ti.f64, mu_r: ti.f64, dt: ti.f64, inv_dt: ti.f64):
-        """Forces of one contact with overlap delta > 0 (docs/MODEL.md §2, Eqs. 3–6).
+    def force(self, en, delta, vc, w_rel, r_eff, i_eff, hist, mu_s, mu_r, dt, inv_dt):
+        """Forces of one contact with overlap delta > 0 (docs/MODEL.md §2, Eqs. 3–6), every
+        argument in the law's type ``real``.
 
         ``i_eff`` is the effective moment of inertia of the pair (I_i I_j/(I_i + I_j); a wall: I_i).
         ``inv_dt`` is 1/dt, or 0 where dt = 0 (a force evaluation without a step).
@@ -63,9 +68,8 @@ class ContactLaw:
         p = self.params[None]
         fn_elastic, k_n, root = self.normal.force(p, delta, r_eff)
         delta_dot = -vc.dot(en)
-        fn = ti.max(0.0, fn_elastic + self.damping.force(p, k_n, delta_dot))  # never attractive
+        fn = ti.max(0, fn_elastic + self.damping.force(p, k_n, delta_dot))  # never attractive
         tw, rw = ti.static(self.tangential_width, self.rolling_width)
-        # the updated history in float64 (the caller stores it in the history's type)
         if ti.static(rw == 0):
             ft, xi = self.tangential.force(p, en, vc, root, fn, mu_s, hist, dt)
             mr, _ = self.rolling.torque(p, en, w_rel, fn_elastic, k_n, r_eff, i_eff, mu_r, hist, dt, inv_dt)
@@ -75,5 +79,5 @@ class ContactLaw:
             mr, roll = self.rolling.torque(p, en, w_rel, fn_elastic, k_n, r_eff, i_eff, mu_r,
                                            self._part(hist, tw, rw), dt, inv_dt)
             new = ti.Vector([xi[c] for c in ti.static(range(tw))] + [roll[c] for c in ti.static(range(rw))],
-                            dt=ti.f64)
+                            dt=self.real)
             return -fn * en, ft, mr, new

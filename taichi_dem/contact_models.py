@@ -16,31 +16,41 @@ tangential force on i is +(k_t ξ + γ_t v_t) with ξ = ∫ v_t dt (the model do
 the same force as −(k_t ξ + γ_t v_t) with ξ and v_t of i relative to its partner). ``w_rel``
 is ω_i − ω_j (ω_j = 0 for a wall). ``p`` is the law's parameter struct.
 
-Adding a variant: a class here with the four declarations and its ``ti.func``, its name in
-``MODELS`` and in the spec's ``Contact`` literal, and its coefficients in ``Constants``.
+Every sub-model computes in the law's type ``real`` (float64, or float32 under
+``numerics.precision = "mixed"``): its arguments come in that type, and its constants are
+typed with ``self.real`` (a bare Python float would be float64 and promote the arithmetic).
+
+Adding a variant: a class here (a ``SubModel``) with the four declarations and its
+``ti.func``, its name in ``MODELS`` and in the spec's ``Contact`` literal, and its
+coefficients in ``Constants``.
 """
 
 import taichi as ti
 
-from .types import vec3
+
+class SubModel:
+    """A sub-model computing in ``real``, the contact law's type."""
+
+    def __init__(self, real=ti.f64):
+        self.real = real
 
 
 @ti.func
-def reproject(h: vec3, en: vec3) -> vec3:
+def reproject(h, en):
     """A tangential vector re-projected onto the current tangent plane, its magnitude kept
-    (the frame rotation of LAMMPS/LIGGGHTS 'tangential history')."""
-    out = vec3(0.0)
+    (the frame rotation of LAMMPS/LIGGGHTS 'tangential history'); in the type of ``h``."""
+    out = ti.zero(h)
     mag2 = h.norm_sqr()
-    if mag2 > 0.0:
+    if mag2 > 0:
         proj = h - h.dot(en) * en
         pmag2 = proj.norm_sqr()
-        if pmag2 > 0.0:
+        if pmag2 > 0:
             out = proj * ti.sqrt(mag2 / pmag2)
     return out
 
 
 @ti.data_oriented
-class HertzNormal:
+class HertzNormal(SubModel):
     """Eq. (3), elastic part: F^el = ρ δ^{3/2}, ρ = (2Y/(3(1−ν²))) √R_eff."""
 
     kind, name = "normal", "hertz"
@@ -56,7 +66,7 @@ class HertzNormal:
 
 
 @ti.data_oriented
-class ViscoelasticDamping:
+class ViscoelasticDamping(SubModel):
     """Eq. (3), dissipative part: F^d = (3/2) A_n ρ δ^{1/2} dδ/dt."""
 
     kind, name = "damping", "viscoelastic"
@@ -65,11 +75,11 @@ class ViscoelasticDamping:
 
     @ti.func
     def force(self, p: ti.template(), k_n, delta_dot):
-        return 1.5 * p.a_n * k_n * delta_dot
+        return ti.cast(1.5, self.real) * p.a_n * k_n * delta_dot
 
 
 @ti.data_oriented
-class HistoryTangential:
+class HistoryTangential(SubModel):
     """Eq. (4): Cundall–Strack spring k_t = (4G/(2−ν)) √(R_eff δ) with history ξ, dashpot
     γ_t = A_t √(R_eff δ), Coulomb cap μ_s F_n; on slip the spring holds the capped force."""
 
@@ -93,7 +103,7 @@ class HistoryTangential:
 
 
 @ti.data_oriented
-class ConstantTorqueRolling:
+class ConstantTorqueRolling(SubModel):
     """Eq. (6), model A of Ai et al. (2011): M^r = −μ_r F^el R_eff ω_rel/|ω_rel|, capped so
     that it cannot reverse ω_rel within one step (|M^r| ≤ I_eff |ω_rel|/Δt): this removes the
     model's sign-flip chatter at rest, which otherwise creeps (tests/test_rolling.py). Where
@@ -105,12 +115,12 @@ class ConstantTorqueRolling:
 
     @ti.func
     def torque(self, p: ti.template(), en, w_rel, fn_elastic, k_n, r_eff, i_eff, mu_r, h, dt, inv_dt):
-        mr = vec3(0.0)
+        mr = ti.zero(w_rel)
         w2 = w_rel.norm_sqr()
-        if w2 > 0.0:
+        if w2 > 0:
             m_roll = mu_r * fn_elastic * r_eff
             lim = i_eff * inv_dt
-            if inv_dt > 0.0 and m_roll * m_roll >= lim * lim * w2:
+            if inv_dt > 0 and m_roll * m_roll >= lim * lim * w2:
                 mr = -lim * w_rel
             else:
                 mr = -(m_roll / ti.sqrt(w2)) * w_rel
@@ -118,7 +128,7 @@ class ConstantTorqueRolling:
 
 
 @ti.data_oriented
-class SpringDashpotRolling:
+class SpringDashpotRolling(SubModel):
     """Eq. (6b), model C of Ai et al. (2011), the elastic-plastic spring-dashpot (LIGGGHTS
     'epsd'; 'epsd2' without the dashpot): a spring torque M^k, carried as history, grows by
     −k_r ω_roll Δt and is capped at μ_r F^el R_eff (full mobilisation); a dashpot
@@ -143,7 +153,7 @@ class SpringDashpotRolling:
             spring = spring * (limit / ti.sqrt(m2))
             mr = spring
         else:
-            mr = spring - (2.0 * p.eta_roll * ti.sqrt(i_eff * k_r)) * w_roll
+            mr = spring - (ti.cast(2.0, self.real) * p.eta_roll * ti.sqrt(i_eff * k_r)) * w_roll
         return mr, spring
 
 

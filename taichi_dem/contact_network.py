@@ -26,12 +26,12 @@ class ContactNetwork:
         for i in range(st.n):
             for s in range(self.engine.nlist.count[i]):
                 _j, _sign, touching, _en, fn, ft, _mr, _xi = ff.pair_contact(i, s, 0.0, 0.0)
-                self.pair_force[i, s] = ti.Vector([ti.cast(touching, ti.f64), fn.norm(), ft.norm()])
+                self.pair_force[i, s] = ti.Vector([touching, fn.norm(), ft.norm()], dt=ti.f64)
             for k in ti.static(range(self.n_walls)):
                 touching, en, fn, ft, _mr, _xi = ff.wall_contact(i, k, 0.0, 0.0)
                 point, force = st.x[i] + st.radius[i] * en, fn + ft
-                self.wall_force[i, k] = ti.Vector([ti.cast(touching, ti.f64), fn.norm(), ft.norm(), point[0],
-                                                   point[1], point[2], force[0], force[1], force[2]])
+                self.wall_force[i, k] = ti.Vector([touching, fn.norm(), ft.norm(), point[0], point[1], point[2],
+                                                   force[0], force[1], force[2]], dt=ti.f64)
 
     def take(self, state: dict) -> dict:
         """The network of the engine's current state; ``state``: its ``get_state()`` (for the

@@ -17,7 +17,6 @@ import taichi as ti
 
 from .domain import min_image
 from .pairs import canonical
-from .types import vec3
 from .walls import wall_contact, wall_motion
 
 CPU_BLOCK = 512  # iterations per task of a parallel loop on Taichi 1.7's CPU backend
@@ -32,6 +31,7 @@ def inverse(dt: float) -> float:
 class ForceField:
     def __init__(self, state, nlist, walls, wall_kinds, law, pp_friction, wall_history):
         self.state, self.nlist, self.walls, self.law = state, nlist, walls, law  # law: ContactLaw
+        self.real, self.vec = law.real, law.vec  # the law's type: contacts are computed in it
         self.wall_kinds = tuple(wall_kinds)  # compiled in: each wall's code is its kind's only
         self.n_walls = len(self.wall_kinds)
         self.period = nlist.period
@@ -67,31 +67,40 @@ class ForceField:
 
     # -- one particle, one contact ----------------------------------------------------------
     @ti.func
+    def _real(self, value):
+        """``value`` in the law's type (a float64 quantity rounded once)."""
+        return ti.cast(value, self.real)
+
+    @ti.func
     def wall_contact(self, i, k: ti.template(), dt, inv_dt):
         """Contact of particle i with wall k: (in contact, en toward the wall, F^n, F^t, M^r,
-        updated history); the forces are zero where there is no contact."""
+        updated history), in the law's type; the forces are zero where there is no contact.
+        The geometry is float64, rounded once to the law's type."""
         x, v, w = ti.static(self.state.x, self.state.v, self.state.w)
         ri, inertia = self.state.radius[i], self.state.inertia[i]
-        delta, en, vw = wall_contact(self.walls[k], self.wall_kinds[k], x[i], ri, self.wall_dz[k], self.wall_vel[k])
-        fn, ft, mr = vec3(0.0), vec3(0.0), vec3(0.0)
-        xi = ti.cast(self.wall_history[i, k], ti.f64)
+        delta, en64, vw = wall_contact(self.walls[k], self.wall_kinds[k], x[i], ri, self.wall_dz[k], self.wall_vel[k])
+        en = self._real(en64)
+        fn, ft, mr = self.vec(0.0), self.vec(0.0), self.vec(0.0)
+        xi = self.wall_history[i, k]
         if delta > 0.0:
-            vc = vw - v[i] - w[i].cross(ri * en)
+            ri_r = self._real(ri)
+            vc = self._real(vw - v[i]) - w[i].cross(ri_r * en)
             fn, ft, mr, xi = self.law.force(
-                en, delta, vc, w[i], ri, inertia, self.wall_history[i, k],
-                self.walls[k].mu_s, self.walls[k].mu_r, dt, inv_dt)
+                en, self._real(delta), vc, w[i], ri_r, self._real(inertia), self.wall_history[i, k],
+                self._real(self.walls[k].mu_s), self._real(self.walls[k].mu_r), self._real(dt),
+                self._real(inv_dt))
         return delta > 0.0, en, fn, ft, mr, xi
 
     @ti.func
     def _body(self, i, dt, inv_dt):
-        """Gravity and the walls' contacts on particle i: (force, torque)."""
-        ri = self.state.radius[i]
-        force = self.state.mass[i] * self.gravity[None]
-        torque = vec3(0.0)
+        """Gravity and the walls' contacts on particle i: (force, torque), in the law's type."""
+        ri = self._real(self.state.radius[i])
+        force = self._real(self.state.mass[i] * self.gravity[None])
+        torque = self.vec(0.0)
         for k in ti.static(range(self.n_walls)):
             touching, en, fn, ft, mr, xi = self.wall_contact(i, k, dt, inv_dt)
             if touching:
-                self.wall_history[i, k] = ti.cast(xi, self.law.real)
+                self.wall_history[i, k] = xi
                 force += fn + ft
                 torque += (ri * en).cross(ft) + mr
             elif self.wall_history[i, k].norm_sqr() > 0.0:  # contact open: history deleted
@@ -102,8 +111,9 @@ class ForceField:
     def pair_contact(self, i, s, dt, inv_dt):
         """Contact of particle i's slot s (docs/MODEL.md §2) in the pair's canonical
         orientation (pairs.py): (partner j, sign of i in the pair, in contact, en from the
-        pair's first to its second, F^n, F^t and M^r on the first, updated history); the
-        forces are zero where there is no contact."""
+        pair's first to its second, F^n, F^t and M^r on the first, updated history), in the
+        law's type; the forces are zero where there is no contact. The geometry (separation,
+        overlap, normal) is float64, rounded once to the law's type."""
         x, v, w = ti.static(self.state.x, self.state.v, self.state.w)
         radius, inertia = ti.static(self.state.radius, self.state.inertia)
         j = self.nlist.partner[i, s]
@@ -111,38 +121,40 @@ class ForceField:
         d = min_image(x[b] - x[a], self.period)
         ra, rb = radius[a], radius[b]
         d2 = d.norm_sqr()
-        en, fn, ft, mr = vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0)
-        xi = ti.cast(self.nlist.history[i, s], ti.f64)
+        en, fn, ft, mr = self.vec(0.0), self.vec(0.0), self.vec(0.0), self.vec(0.0)
+        xi = self.nlist.history[i, s]
         touching = d2 < (ra + rb) * (ra + rb)
         if touching:  # in contact: only then the square root
             dist = ti.sqrt(d2)
             delta = ra + rb - dist
-            en = d * (1.0 / dist)  # from a to b
+            en = self._real(d * (1.0 / dist))  # from a to b
             ia, ib = inertia[a], inertia[b]
             r_eff, i_eff = 0.5 * ra, 0.5 * ia  # equal partners (the common case): no divisions
             if ra != rb or ia != ib:
                 r_eff, i_eff = ra * rb / (ra + rb), ia * ib / (ia + ib)
             # surface velocity of b relative to a at the contact: v_b - v_a + ω_b×(-r_b en) - ω_a×(r_a en)
-            vc = v[b] - v[a] - (ra * w[a] + rb * w[b]).cross(en)
+            vc = v[b] - v[a] - (self._real(ra) * w[a] + self._real(rb) * w[b]).cross(en)
+            friction = self.pp_friction[None]
             fn, ft, mr, xi = self.law.force(
-                en, delta, vc, w[a] - w[b], r_eff, i_eff, self.nlist.history[i, s],
-                self.pp_friction[None].mu_s, self.pp_friction[None].mu_r, dt, inv_dt)
+                en, self._real(delta), vc, w[a] - w[b], self._real(r_eff), self._real(i_eff),
+                self.nlist.history[i, s], self._real(friction.mu_s), self._real(friction.mu_r),
+                self._real(dt), self._real(inv_dt))
         return j, sign, touching, en, fn, ft, mr, xi
 
     @ti.func
     def _pair(self, i, s, dt, inv_dt):
         """Contact of particle i's slot s: updates its history and returns (partner j, force
-        on i, torque on i, torque on j); the force on j is minus that on i."""
+        on i, torque on i, torque on j) in the law's type; the force on j is minus that on i."""
         radius, history = ti.static(self.state.radius, self.nlist.history)
         j, sign, touching, en, fn, ft, mr, xi = self.pair_contact(i, s, dt, inv_dt)
-        f_i, t_i, t_j = vec3(0.0), vec3(0.0), vec3(0.0)
+        f_i, t_i, t_j = self.vec(0.0), self.vec(0.0), self.vec(0.0)
         if touching:
-            history[i, s] = ti.cast(xi, self.law.real)
+            history[i, s] = xi
             f_i = sign * (fn + ft)
             # lever arm of particle p toward the contact point: R_p (sign_p en) × (sign_p ft)
             arm = en.cross(ft)
-            t_i = radius[i] * arm + sign * mr
-            t_j = radius[j] * arm - sign * mr
+            t_i = self._real(radius[i]) * arm + sign * mr
+            t_j = self._real(radius[j]) * arm - sign * mr
         elif history[i, s].norm_sqr() > 0.0:  # contact open: history deleted (written only
             history[i, s] = self.law.history_type(0.0)  # when set, sparing the memory traffic)
         return j, f_i, t_i, t_j
@@ -197,7 +209,7 @@ class ForceField:
         first, last = self._slab_range(slab)
         for k in range(first, last):
             i = self.nlist.cell_particles[k]
-            force, torque = vec3(0.0), vec3(0.0)
+            force, torque = self.vec(0.0), self.vec(0.0)
             for s in range(self.nlist.count[i]):
                 j, f_i, t_i, t_j = self._pair(i, s, dt, inv_dt)
                 force += f_i

@@ -17,7 +17,7 @@ import taichi as ti
 def canonical(i, j):
     """(a, b, sign): the pair's slots lower first, and +1 if i is its first partner, else −1."""
     a, b = ti.min(i, j), ti.max(i, j)
-    sign = 1.0 if i == a else -1.0
+    sign = 1 if i == a else -1
     return a, b, sign
 
 

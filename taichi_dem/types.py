@@ -31,8 +31,9 @@ def clear(field) -> None:
 
 
 def real(precision: str):
-    """The type of velocities, forces, torques and contact history for ``precision``
-    (positions, radii, masses and inertias are float64 in both)."""
+    """The type of velocities, forces, torques, contact history and the contact law's
+    arithmetic for ``precision`` (positions, radii, masses, inertias and each contact's
+    geometry are float64 in both)."""
     if precision not in PRECISIONS:
         raise ValueError(f"numerics.precision: unknown precision {precision!r} (one of {', '.join(PRECISIONS)})")
     return PRECISIONS[precision]

@@ -1,5 +1,6 @@
-"""numerics.precision = mixed: velocities, forces, torques and contact history in float32,
-positions and arithmetic in float64 (taichi_dem/types.py). The physics must not change."""
+"""numerics.precision = mixed: velocities, forces, torques and contact history in float32 and
+the contact law computed in float32; positions, contact geometry and integration in float64
+(taichi_dem/types.py, docs/MODEL.md §4). The physics must not change."""
 
 import numpy as np
 import pytest
@@ -63,3 +64,31 @@ def test_mixed_halves_the_dynamic_fields():
     assert mixed["state"] < full["state"] and mixed["neighbours"] < full["neighbours"]
     # v, w, f, t: 12 of the state's 18 float64 per particle become float32
     assert full["state"] - mixed["state"] == 1000 * 12 * 4
+
+
+@pytest.mark.gpu_scheme
+def test_mixed_contact_law_computes_in_float32():
+    """One head-on pair, no gravity: its normal force is Eq. 3 evaluated in float32 operations
+    (on the float64 overlap rounded once) to the bit, and at least one of the states is not
+    float64 arithmetic rounded to float32 at the end (the law does not fall back to float64)."""
+    spec = spec_with(MIXED)
+    c = derive(spec)
+    r = c.radius
+    eng = Engine(c, 2, ([-4 * r, -4 * r, -4 * r], [4 * r, 4 * r, 4 * r]), skin=0.2 * r, capacity=4,
+                 precision="mixed")
+    eng.forces.gravity[None] = (0.0, 0.0, 0.0)
+    f32 = np.float32
+    float64_rounded = []
+    for overlap, speed in ((1e-4, 0.3), (3e-4, -0.7), (1e-3, 0.05), (2e-5, 1.9), (7e-4, -0.2)):
+        dist = 2 * r - overlap * r
+        eng.set_state(np.array([[0.0, 0.0, 0.0], [dist, 0.0, 0.0]]),
+                      v=np.array([[speed, 0.0, 0.0], [0.0, 0.0, 0.0]]), consts=c)
+        fx = eng.state.get()["f"][1, 0]  # on the second particle, along +x: +F_n
+        delta, vn = (r + r) - dist, -f32(speed)  # overlap in float64; v_b - v_a along en
+        k_n = f32(c.hertz_factor) * np.sqrt(f32(0.5 * r) * f32(delta))
+        expected = max(f32(0.0), k_n * f32(delta) + f32(1.5) * f32(c.damping_normal) * k_n * -vn)
+        assert fx == expected, (overlap, speed)
+        root64 = np.sqrt(0.5 * r * delta)
+        exact = max(0.0, c.hertz_factor * root64 * delta + 1.5 * c.damping_normal * c.hertz_factor * root64 * speed)
+        float64_rounded.append(fx == f32(exact))
+    assert not all(float64_rounded)
