@@ -45,9 +45,9 @@ def test_capillary_rise_in_baseline_and_none_without_wall_friction(tmp_path, cac
 def test_mixed_precision_deep_bed_agrees_with_float64(tmp_path, cache_dir):
     """numerics.precision = mixed against float64 on the deep case, two periods each from
     their own pour (the packing cache keeps the precision apart): the same bed and flow, and
-    the column rising in both. Measured: KE, contacts and tube counts within the tolerances
-    below (15 %, 3 %, 5 %); rise per
-    period 19.0, 21.9 d (float64) and 17.3, 16.1 d (mixed), means 20.4 and 16.7 d: two beds
+    the column rising in both. Measured (0.3.1, the law in float32): KE, contacts and tube
+    counts 0.8 %, 0.2 % and 2.0 % apart (tolerances below: 15 %, 3 %, 5 %); rise per
+    period 19.0, 21.9 d (float64) and 17.9, 15.5 d (mixed), means 20.4 and 16.7 d: two beds
     poured apart differ as much (the baseline's rise moves by 4 to 13 d from period to
     period in its first periods, docs/RESULTS.md)."""
     runs = {}
