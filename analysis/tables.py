@@ -41,7 +41,8 @@ def setup(run) -> dict:
 
 def period_table(run) -> pd.DataFrame:
     """Per whole period: mean, standard deviation and range of the capillary rise [d], the
-    mean column and bed heights [mm] and the mean number of particles in the tube."""
+    mean column and bed heights and the bed's lowest [mm], and the mean number of particles
+    in the tube."""
     s, T, d = run.series, run.period, run.diameter
     t = s.time.values
     rows = []
@@ -52,18 +53,21 @@ def period_table(run) -> pd.DataFrame:
                      "rise min [d]": rise.min(), "rise max [d]": rise.max(),
                      "H_c mean [mm]": s.column_height.values[sel].mean() * 1e3,
                      "bed mean [mm]": s.bed_height.values[sel].mean() * 1e3,
+                     "bed min [mm]": s.bed_height.values[sel].min() * 1e3,
                      "particles in tube": s.tube_particles.values[sel].mean()})
     return pd.DataFrame(rows)
 
 
 def block_means(table: pd.DataFrame, size: int) -> pd.DataFrame:
-    """Means and standard deviations of the period means over blocks of ``size`` periods."""
+    """Means and standard deviations of the period means over blocks of ``size`` periods, the
+    bed's mean and lowest height in the block and the mean number of particles in the tube."""
     g = (table["period"] - 1) // size
     out = table.groupby(g).agg(first=("period", "min"), last=("period", "max"),
                                mean=("rise mean [d]", "mean"), sd=("rise mean [d]", "std"),
-                               bed=("bed mean [mm]", "mean"), tube=("particles in tube", "mean"))
+                               bed=("bed mean [mm]", "mean"), bed_min=("bed min [mm]", "min"),
+                               tube=("particles in tube", "mean"))
     return out.rename(columns={"mean": "rise, mean of period means [d]", "sd": "sd of period means [d]",
-                               "bed": "bed mean [mm]", "tube": "particles in tube"})
+                               "bed": "bed mean [mm]", "bed_min": "bed min [mm]", "tube": "particles in tube"})
 
 
 def markdown(df: pd.DataFrame, digits: int = 3) -> str:
