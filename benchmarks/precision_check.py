@@ -48,22 +48,10 @@ def build(n, precision, law_share):
     from throughput import build_bed
 
     from taichi_dem.constants import derive
-    from taichi_dem.engine import Engine
     from taichi_dem.spec import load_spec
 
     spec = load_spec(ROOT / "registry" / "paper_baseline.json", [f"numerics.precision={precision}"])
-    if not law_share:
-        return build_bed(n, spec, derive(spec))
-    original = Engine.__init__
-
-    def with_null_law(self, *a, **k):
-        original(self, *a, **{**k, "law": null_law(spec)})
-
-    Engine.__init__ = with_null_law
-    try:
-        return build_bed(n, spec, derive(spec))
-    finally:
-        Engine.__init__ = original
+    return build_bed(n, spec, derive(spec), law=null_law(spec) if law_share else None)
 
 
 def main(argv=None):

@@ -32,7 +32,8 @@ def bed_positions(n, spec, side_d=BOX_SIDE_D):
     return fcc_block(n, d, (0.0, 0.0), (side, side), 0.0, spacing=1.0, jitter=0.01, seed=spec.numerics.seed), side
 
 
-def build_bed(n, spec, consts, side_d=BOX_SIDE_D):
+def build_bed(n, spec, consts, side_d=BOX_SIDE_D, law=None):
+    """The FCC bed engine of ``n`` spheres in its box (``law``: a ContactLaw other than the spec's)."""
     from taichi_dem.engine import Engine
     from taichi_dem.walls import PlaneWall
 
@@ -45,7 +46,7 @@ def build_bed(n, spec, consts, side_d=BOX_SIDE_D):
              PlaneWall((0, 0, 0), (0, 1, 0), mu_s, mu_r), PlaneWall((0, side, 0), (0, -1, 0), mu_s, mu_r)]
     eng = Engine(consts, n, ([-d, -d, -d], [side + d, side + d, top + 2 * d]), walls,
                  skin=spec.numerics.skin_fraction * d, capacity=spec.numerics.contact_capacity,
-                 precision=spec.numerics.precision)
+                 law=law, precision=spec.numerics.precision)
     eng.set_state(x, consts=consts)
     return eng
 
