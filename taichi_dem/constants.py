@@ -1,7 +1,8 @@
 """Contact constants derived from a run spec (pure Python, no Taichi).
 
 Implements docs/MODEL.md §2 (rho, G, k_t prefactor, A_t), §3 (A_n from eps by inverting the
-Padé form of Müller & Pöschel 2011) and §4 (t_col, dt). Every number the engine uses is
+Padé form of Müller & Pöschel 2011), §3b (zeta of the constant-restitution dashpot from eps
+by the exact collision integral) and §4 (t_col, dt). Every number the engine uses is
 computed here, once.
 """
 
@@ -9,8 +10,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 from .spec import RunSpec
+from .theory import constant_restitution_damping
 
 # docs/MODEL.md §3: coefficients of the Padé form eps(x).
 _PADE_NUM = (1.0, 0.501086)
@@ -58,6 +61,12 @@ def damping_from_restitution(eps: float, rho: float, m_eff: float, v_ref: float)
     return 2.0 * beta / (3.0 * (rho / m_eff) ** 0.4)
 
 
+@lru_cache(maxsize=64)
+def restitution_damping(eps: float) -> float:
+    """ζ [-] of the constant-restitution dashpot (Eq. 3b) giving ε at every speed (§3b)."""
+    return constant_restitution_damping(eps)
+
+
 def collision_time(m_eff: float, rho: float, v: float) -> float:
     """t_col = 3.218 (m_eff/rho)^(2/5) v^(-1/5) (docs/MODEL.md §4)."""
     return T_COL_PREFACTOR * (m_eff / rho) ** 0.4 * v ** -0.2
@@ -77,6 +86,7 @@ class Constants:
     kt_factor: float         # 4G/(2-nu) [Pa]; k_t = kt_factor * sqrt(R_eff delta)
     damping_normal: float    # A_n [s]
     damping_tangential: float  # A_t = A_n Y/(1-nu^2) [Pa s]
+    damping_restitution: float  # zeta of the constant-restitution dashpot, Eq. 3b [-]
     t_col: float             # particle-particle collision time at v_ref [s]
     dt: float                # time step [s]
     mu_s_pp: float
@@ -113,6 +123,7 @@ def derive(spec: RunSpec) -> Constants:
         kt_factor=4.0 * g_mod / (2.0 - mat.poisson_ratio),
         damping_normal=a_n,
         damping_tangential=a_n * mat.youngs_modulus / (1.0 - mat.poisson_ratio**2),
+        damping_restitution=restitution_damping(mat.restitution),
         t_col=t_col,
         dt=t_col / spec.numerics.dt_fraction,
         mu_s_pp=fr.particle_particle.sliding,

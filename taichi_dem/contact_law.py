@@ -56,11 +56,12 @@ class ContactLaw:
         return ti.Vector([h[start + c] for c in ti.static(range(width))], dt=self.real)
 
     @ti.func
-    def force(self, en, delta, vc, w_rel, r_eff, i_eff, hist, mu_s, mu_r, dt, inv_dt):
+    def force(self, en, delta, vc, w_rel, r_eff, m_eff, i_eff, hist, mu_s, mu_r, dt, inv_dt):
         """Forces of one contact with overlap delta > 0 (docs/MODEL.md §2, Eqs. 3–6), every
         argument in the law's type ``real``.
 
-        ``i_eff`` is the effective moment of inertia of the pair (I_i I_j/(I_i + I_j); a wall: I_i).
+        ``m_eff`` and ``i_eff`` are the effective mass and moment of inertia of the pair
+        (m_i m_j/(m_i + m_j), I_i I_j/(I_i + I_j); a wall: m_i, I_i).
         ``inv_dt`` is 1/dt, or 0 where dt = 0 (a force evaluation without a step).
         Returns (F^n on i, F^t on i, M^r on i, updated history). The torque of F^t about
         i's centre is the caller's (lever arm R_i en).
@@ -68,7 +69,7 @@ class ContactLaw:
         p = self.params[None]
         fn_elastic, k_n, root = self.normal.force(p, delta, r_eff)
         delta_dot = -vc.dot(en)
-        fn = ti.max(0, fn_elastic + self.damping.force(p, k_n, delta_dot))  # never attractive
+        fn = ti.max(0, fn_elastic + self.damping.force(p, k_n, delta_dot, m_eff))  # never attractive
         tw, rw = ti.static(self.tangential_width, self.rolling_width)
         if ti.static(rw == 0):
             ft, xi = self.tangential.force(p, en, vc, root, fn, mu_s, hist, dt)

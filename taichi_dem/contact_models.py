@@ -74,8 +74,24 @@ class ViscoelasticDamping(SubModel):
     history = ()
 
     @ti.func
-    def force(self, p: ti.template(), k_n, delta_dot):
+    def force(self, p: ti.template(), k_n, delta_dot, m_eff):
         return ti.cast(1.5, self.real) * p.a_n * k_n * delta_dot
+
+
+@ti.data_oriented
+class ConstantRestitutionDamping(SubModel):
+    """Eq. (3b), the dashpot of Tsuji et al. (1992) as in LIGGGHTS's ``model hertz``:
+    F^d = ζ √(k_n m_eff) dδ/dt, k_n = ρ √δ, so the damping grows as δ^{1/4} and ε is the
+    same at every impact speed; ζ is calibrated on the exact collision integral so that ε is
+    ``material.restitution`` (docs/MODEL.md §3b), for pairs and walls alike."""
+
+    kind, name = "damping", "constant_restitution"
+    coefficients = {"zeta": "damping_restitution"}
+    history = ()
+
+    @ti.func
+    def force(self, p: ti.template(), k_n, delta_dot, m_eff):
+        return p.zeta * ti.sqrt(k_n * m_eff) * delta_dot
 
 
 @ti.data_oriented
@@ -159,7 +175,7 @@ class SpringDashpotRolling(SubModel):
 
 MODELS = {
     "normal": {"hertz": HertzNormal},
-    "damping": {"viscoelastic": ViscoelasticDamping},
+    "damping": {"viscoelastic": ViscoelasticDamping, "constant_restitution": ConstantRestitutionDamping},
     "tangential": {"history": HistoryTangential},
     "rolling": {"constant_torque": ConstantTorqueRolling, "spring_dashpot": SpringDashpotRolling},
 }

@@ -77,7 +77,7 @@ class ForceField:
         updated history), in the law's type; the forces are zero where there is no contact.
         The geometry is float64, rounded once to the law's type."""
         x, v, w = ti.static(self.state.x, self.state.v, self.state.w)
-        ri, inertia = self.state.radius[i], self.state.inertia[i]
+        ri, mass, inertia = self.state.radius[i], self.state.mass[i], self.state.inertia[i]
         delta, en64, vw = wall_contact(self.walls[k], self.wall_kinds[k], x[i], ri, self.wall_dz[k], self.wall_vel[k])
         en = self._real(en64)
         fn, ft, mr = self.vec(0.0), self.vec(0.0), self.vec(0.0)
@@ -86,7 +86,7 @@ class ForceField:
             ri_r = self._real(ri)
             vc = self._real(vw - v[i]) - w[i].cross(ri_r * en)
             fn, ft, mr, xi = self.law.force(
-                en, self._real(delta), vc, w[i], ri_r, self._real(inertia), self.wall_history[i, k],
+                en, self._real(delta), vc, w[i], ri_r, self._real(mass), self._real(inertia), self.wall_history[i, k],
                 self._real(self.walls[k].mu_s), self._real(self.walls[k].mu_r), self._real(dt),
                 self._real(inv_dt))
         return delta > 0.0, en, fn, ft, mr, xi
@@ -128,15 +128,17 @@ class ForceField:
             dist = ti.sqrt(d2)
             delta = ra + rb - dist
             en = self._real(d * (1.0 / dist))  # from a to b
+            ma, mb = self.state.mass[a], self.state.mass[b]
             ia, ib = inertia[a], inertia[b]
-            r_eff, i_eff = 0.5 * ra, 0.5 * ia  # equal partners (the common case): no divisions
+            # equal partners (the common case: equal R and I = (2/5) m R^2, so equal m): no divisions
+            r_eff, m_eff, i_eff = 0.5 * ra, 0.5 * ma, 0.5 * ia
             if ra != rb or ia != ib:
-                r_eff, i_eff = ra * rb / (ra + rb), ia * ib / (ia + ib)
+                r_eff, m_eff, i_eff = ra * rb / (ra + rb), ma * mb / (ma + mb), ia * ib / (ia + ib)
             # surface velocity of b relative to a at the contact: v_b - v_a + ω_b×(-r_b en) - ω_a×(r_a en)
             vc = v[b] - v[a] - (self._real(ra) * w[a] + self._real(rb) * w[b]).cross(en)
             friction = self.pp_friction[None]
             fn, ft, mr, xi = self.law.force(
-                en, self._real(delta), vc, w[a] - w[b], self._real(r_eff), self._real(i_eff),
+                en, self._real(delta), vc, w[a] - w[b], self._real(r_eff), self._real(m_eff), self._real(i_eff),
                 self.nlist.history[i, s], self._real(friction.mu_s), self._real(friction.mu_r),
                 self._real(dt), self._real(inv_dt))
         return j, sign, touching, en, fn, ft, mr, xi

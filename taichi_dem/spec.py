@@ -84,7 +84,10 @@ class Contact(_Strict):
     defaults are the paper's model."""
 
     normal: Literal["hertz"] = Field(default="hertz", description="elastic normal force: Hertz")
-    damping: Literal["viscoelastic"] = Field(default="viscoelastic", description="normal damping: viscoelastic (Eq. 3)")
+    damping: Literal["viscoelastic", "constant_restitution"] = Field(
+        default="viscoelastic",
+        description="normal damping: viscoelastic (Eq. 3; restitution at reference_velocity) or constant_restitution "
+                    "(Eq. 3b, Tsuji's dashpot as in LIGGGHTS's hertz model; restitution at every speed)")
     tangential: Literal["history"] = Field(
         default="history", description="tangential force: Cundall-Strack spring with history, dashpot and Coulomb cap")
     rolling: Literal["constant_torque", "spring_dashpot"] = Field(

@@ -1,7 +1,9 @@
 """Exact single-collision theory used to check the engine (scipy, no Taichi).
 
-- ``exact_restitution``: integrates the 1-D collision ODE of docs/MODEL.md §2 (viscoelastic
-  Hertz, force cut at zero) — the ground truth of docs/MODEL.md §3.
+- ``exact_restitution``: integrates the 1-D collision ODE of docs/MODEL.md §2 (Hertz with
+  the viscoelastic dashpot A_n, Eq. 3, or the constant-restitution dashpot ζ, Eq. 3b; force
+  cut at zero) — the ground truth of docs/MODEL.md §3.
+- ``constant_restitution_damping``: ζ of Eq. 3b for a target ε (docs/MODEL.md §3b).
 - ``hertz_contact_time`` / ``hertz_max_overlap``: the elastic (A_n = 0) Hertz collision.
 - ``sliding_impact``: rigid-body oblique impact of a sphere on a wall with Coulomb friction
   in the gross-sliding regime.
@@ -16,27 +18,32 @@ from scipy.integrate import quad, solve_ivp
 from scipy.optimize import brentq
 
 
-def _normal_force(delta: float, delta_dot: float, rho: float, a_n: float) -> float:
-    if delta <= 0.0:
-        return 0.0
-    return max(0.0, rho * delta**1.5 + 1.5 * a_n * rho * math.sqrt(delta) * delta_dot)
+def _dashpot(delta: float, rho: float, m_eff: float, a_n: float, zeta: float) -> float:
+    """The dashpot's coefficient of δ̇: (3/2) A_n ρ √δ (Eq. 3) + ζ √(ρ √δ m_eff) (Eq. 3b)."""
+    return 1.5 * a_n * rho * math.sqrt(delta) + zeta * math.sqrt(rho * math.sqrt(delta) * m_eff)
 
 
-def exact_collision(v: float, rho: float, m_eff: float, a_n: float) -> dict:
-    """Integrate m_eff d²δ/dt² = -F_n(δ, δ̇) from δ = 0, δ̇ = v until the partners part.
+def exact_collision(v: float, rho: float, m_eff: float, a_n: float, zeta: float = 0.0) -> dict:
+    """Integrate m_eff d²δ/dt² = -F_n(δ, δ̇) from δ = 0, δ̇ = v until the partners part, with
+    the viscoelastic dashpot A_n (Eq. 3) and/or the constant-restitution dashpot ζ (Eq. 3b).
 
     Returns restitution (-δ̇_out / v), contact time and maximum overlap. The partners part
     when F_n falls to zero on the way out (after that δ̇ is constant).
     """
     t_scale = (m_eff / rho) ** 0.4 * v ** -0.2
 
+    def force(delta, delta_dot):
+        if delta <= 0.0:
+            return 0.0
+        return max(0.0, rho * delta**1.5 + _dashpot(delta, rho, m_eff, a_n, zeta) * delta_dot)
+
     def rhs(_t, y):
-        return [y[1], -_normal_force(y[0], y[1], rho, a_n) / m_eff]
+        return [y[1], -force(y[0], y[1]) / m_eff]
 
     def released(_t, y):
         if y[1] >= 0.0:
             return 1.0
-        return rho * y[0] + 1.5 * a_n * rho * y[1] if y[0] > 0 else y[0]
+        return rho * y[0] ** 1.5 + _dashpot(y[0], rho, m_eff, a_n, zeta) * y[1] if y[0] > 0 else y[0]
 
     released.terminal = True
     released.direction = -1
@@ -57,9 +64,9 @@ def exact_collision(v: float, rho: float, m_eff: float, a_n: float) -> dict:
     }
 
 
-def exact_restitution(v: float, rho: float, m_eff: float, a_n: float) -> float:
+def exact_restitution(v: float, rho: float, m_eff: float, a_n: float, zeta: float = 0.0) -> float:
     """ε(v) from the exact collision integral (docs/MODEL.md §3, ground truth)."""
-    return exact_collision(v, rho, m_eff, a_n)["restitution"]
+    return exact_collision(v, rho, m_eff, a_n, zeta)["restitution"]
 
 
 def exact_damping(eps: float, v: float, rho: float, m_eff: float) -> float:
@@ -67,6 +74,14 @@ def exact_damping(eps: float, v: float, rho: float, m_eff: float) -> float:
     scale = (m_eff / rho) ** 0.4 * v ** -0.2
     return brentq(lambda a: exact_restitution(v, rho, m_eff, a) - eps, 1e-6 * scale, 5.0 * scale,
                   xtol=1e-16 * scale, rtol=1e-12)
+
+
+def constant_restitution_damping(eps: float) -> float:
+    """ζ of Eq. 3b for which the exact integral gives ε (docs/MODEL.md §3b). With that dashpot
+    ε depends on ζ alone (not on v, ρ or m_eff), so it is found once in units ρ = m_eff = v = 1."""
+    if eps >= 1.0:
+        return 0.0
+    return brentq(lambda z: exact_restitution(1.0, 1.0, 1.0, 0.0, z) - eps, 1e-9, 50.0, xtol=1e-14, rtol=1e-12)
 
 
 def hertz_max_overlap(v: float, rho: float, m_eff: float) -> float:

@@ -33,6 +33,40 @@ def test_restitution_matches_exact_collision_integral(paper_spec, partner):
         assert engine == pytest.approx(exact, rel=5e-3), f"{partner} at {v} m/s"
 
 
+CONSTANT_SPEEDS = (0.01, 0.1, 1.0, 3.0)  # the speeds of the single-impact table (docs/MODEL.md §3b)
+
+
+@pytest.mark.parametrize("partner", ["particle", "wall"])
+@pytest.mark.parametrize("eps", [0.5, 0.8])
+def test_constant_restitution_damping_is_speed_independent(partner, eps):
+    """Eq. 3b: ε is the spec's at every speed, for pairs and walls alike (within 1 % at the
+    run's Δt = t_col/30; the rest is the time step's, which falls to 0.1 % at t_col/120, where
+    the engine meets the exact integral with ζ); the viscoelastic law on the same spec is not
+    speed-independent (its ε falls with speed), so a fallback to Eq. 3 fails."""
+    spec = spec_with("contact.damping=constant_restitution", f"material.restitution={eps}")
+    c = derive(spec)
+    rho, m_eff = partner_mass_stiffness(c, partner)
+    measured = [collide(spec, partner, v)["restitution"] for v in CONSTANT_SPEEDS]
+    for v, e in zip(CONSTANT_SPEEDS, measured):
+        assert e == pytest.approx(eps, rel=0.01), f"{partner} at {v} m/s"
+    assert max(measured) - min(measured) < 0.01 * eps
+    fine = spec.model_copy(update={"numerics": spec.numerics.model_copy(update={"dt_fraction": 120.0})})
+    for v in (0.01, 3.0):
+        exact = theory.exact_restitution(v, rho, m_eff, 0.0, c.damping_restitution)
+        assert collide(fine, partner, v)["restitution"] == pytest.approx(exact, rel=1e-3), f"{partner} at {v} m/s"
+    visco = [collide(spec_with(f"material.restitution={eps}"), partner, v)["restitution"] for v in (0.01, 3.0)]
+    assert visco[0] - visco[1] > 0.05
+
+
+def test_constant_restitution_damping_of_liggghts():
+    """ζ of LIGGGHTS's hertz model, 2 √(5/6) |β| √(3/2) with β = ln e/√(ln² e + π²)
+    (S_n = (3/2) k_n), gives ε = 0.5503 for its nominal e = 0.5 (docs/MODEL.md §3b)."""
+    beta = abs(np.log(0.5)) / np.sqrt(np.log(0.5) ** 2 + np.pi**2)
+    zeta = 2.0 * np.sqrt(5.0 / 6.0) * beta * np.sqrt(1.5)
+    assert theory.exact_restitution(1.0, 1.0, 1.0, 0.0, zeta) == pytest.approx(0.55028, abs=1e-4)
+    assert derive(spec_with("material.restitution=0.55028")).damping_restitution == pytest.approx(zeta, rel=1e-3)
+
+
 @pytest.mark.parametrize("partner", ["particle", "wall"])
 def test_elastic_limit_is_hertz(partner):
     spec = spec_with("material.restitution=1")

@@ -280,6 +280,13 @@ def settle_params(spec: dict, c: dict) -> dict:
             "max_steps": int(round(fill.get("max_settle_time", 1.0) / c["dt"]))}
 
 
+def silo_friction(spec: dict, wall: str, c: dict) -> float:
+    """μ_s of the silo's floor or side wall: 0 where the spec's ``controls.frictionless_silo``
+    frees it (taichi_dem/system.py; the tube keeps μ_s of particle-wall contacts)."""
+    off = spec.get("controls", {}).get("frictionless_silo", "none")
+    return 0.0 if off in (wall, "both") else c["mu_s_pw"]
+
+
 def lammps_input(spec: dict, c: dict, drive: Drive, n_steps: int, dump_every: int,
                  thermo_every: int, tube_scale: str = "inner", edge: bool = True,
                  dump: str = "dump.xyz", static_test: bool = False, frame: str = "tube",
@@ -328,8 +335,8 @@ def lammps_input(spec: dict, c: dict, drive: Drive, n_steps: int, dump_every: in
         f"region floor plane 0 0 {geo['bottom']:.10g} 0 0 1 side in{silo_move} units box",
         (f"region side cylinder z 0 0 {geo['silo_r']:.10g} {geo['bottom'] - 0.05:.10g} "
          f"{geo['top'] + 0.5:.10g} side in open 1 open 2{silo_move} units box"),
-        wall_fix("wfloor", "floor", c, c["mu_s_pw"]),
-        wall_fix("wside", "side", c, c["mu_s_pw"], c["f_silo"]),
+        wall_fix("wfloor", "floor", c, silo_friction(spec, "floor", c)),
+        wall_fix("wside", "side", c, silo_friction(spec, "side", c), c["f_silo"]),
     ]
     if tube_model == "annulus":
         out += [
@@ -439,6 +446,9 @@ def cmd_write(args) -> Path:
         dump_every = max(1, int(round(T / args.dumps_per_period / dt)))
     thermo_every = max(1, int(round(T / 10 / dt)))
     settle = settle_params(spec, c) if args.start == "settle" else None
+    if settle and spec.get("controls", {}).get("frictionless_silo", "none") != "none":
+        raise SystemExit("write: a frictionless-silo control starts from a settled state (--start state): "
+                         "its walls would be frictionless while LAMMPS settles, ours are not")
     (out / "in.crosscheck").write_text(
         lammps_input(spec, c, drive, n_steps, dump_every, thermo_every, args.tube_scale, not args.no_edge,
                      dt=dt, settle=settle))
