@@ -22,7 +22,8 @@
 The settled state (contact history included) is cached as an .npz keyed by a hash of the
 spec fields that determine it (and of the packing file's bytes). ``controls.frictionless_silo``
 is not among them: the control changes the walls only when the vibration starts, so the
-baseline and control (a) start from the same packing.
+baseline and control (a) start from the same packing; with ``controls.frictionless_fill`` the
+control pours its own bed against frictionless walls, and the key holds it.
 """
 
 import hashlib
@@ -53,6 +54,8 @@ def cache_key(spec) -> str:
     keep["numerics"] = {k: data["numerics"][k] for k in ("dt_fraction", "skin_fraction", "contact_capacity", "seed",
                                                              "precision")}
     keep["periodic_lateral"] = data["controls"]["periodic_lateral"]
+    if data["controls"]["frictionless_fill"]:  # absent otherwise: the keys of earlier packings stay
+        keep["frictionless_fill"] = data["controls"]["frictionless_silo"]
     keep["fill_format"] = FILL_FORMAT
     keep["code_version"] = __version__  # a packing made by another version of the code is not reused
     if spec.filling.method == "file":

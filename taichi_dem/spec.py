@@ -178,6 +178,9 @@ class Controls(_Strict):
     )
     periodic_lateral: bool = Field(default=False,
         description="periodic x, y boundaries (square cell of the silo's area) instead of the side wall")
+    frictionless_fill: bool = Field(default=False,
+        description="pour and settle the bed with frictionless_silo's walls already frictionless (default: the "
+                    "baseline's bed, the walls freed when the vibration starts)")
 
     @field_validator("frictionless_silo", mode="before")
     @classmethod

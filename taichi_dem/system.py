@@ -3,7 +3,8 @@
 Walls, in order: the silo bottom (plane), the silo side (cylinder; absent with
 ``controls.periodic_lateral``, where x and y wrap on a square of the silo's area), the tube
 (solid annulus, vibrated by taichi_dem/drive.py). ``controls.frictionless_silo`` sets sliding
-and rolling friction of the side wall, the floor or both to zero; the tube keeps the
+and rolling friction of the side wall, the floor or both to zero when the vibration starts
+(or, with ``controls.frictionless_fill``, while the bed is poured too); the tube keeps the
 particle-wall coefficients.
 """
 
@@ -20,8 +21,9 @@ def walls(spec: RunSpec, consts: Constants, geo: Geometry, vibrating: bool) -> l
     """The walls of the system; the tube moves only when ``vibrating``."""
     frictional = (consts.mu_s_pw, consts.mu_r_pw)
     off = spec.controls.frictionless_silo
-    floor_mu = (0.0, 0.0) if vibrating and off in ("floor", "both") else frictional
-    side_mu = (0.0, 0.0) if vibrating and off in ("side", "both") else frictional
+    freed = vibrating or spec.controls.frictionless_fill
+    floor_mu = (0.0, 0.0) if freed and off in ("floor", "both") else frictional
+    side_mu = (0.0, 0.0) if freed and off in ("side", "both") else frictional
     out = [PlaneWall((0.0, 0.0, geo.bottom), (0.0, 0.0, 1.0), *floor_mu)]
     if not geo.periodic:
         out.append(CylinderWall((0.0, 0.0), geo.silo_radius, *side_mu))

@@ -12,6 +12,7 @@ import xarray as xr
 
 from taichi_dem import variables
 from taichi_dem.constants import derive
+from taichi_dem.filling import cache_key
 from taichi_dem.rundir import read_history
 from taichi_dem.schema import schema_text
 from taichi_dem.spec import load_spec
@@ -47,6 +48,20 @@ def test_frictionless_silo_splits_side_wall_and_floor(setting, floor_free, side_
     assert ((floor.mu_s, floor.mu_r) == (0, 0)) == floor_free
     assert ((side.mu_s, side.mu_r) == (0, 0)) == side_free
     assert (tube.mu_s, tube.mu_r) == (c.mu_s_pw, c.mu_r_pw)
+
+
+def test_frictionless_fill_pours_against_the_controls_walls():
+    """controls.frictionless_fill: the walls are frictionless while the bed is made too, and
+    the packing's cache key (shared by baseline and control otherwise) tells the two apart."""
+    base = load_spec(REGISTRY / "frictionless_silo.json")
+    own = load_spec(REGISTRY / "frictionless_silo.json", ["controls.frictionless_fill=true"])
+    c = derive(own)
+    floor, side, tube = walls(own, c, Geometry.of(own), vibrating=False)
+    assert (floor.mu_s, floor.mu_r, side.mu_s, side.mu_r) == (0, 0, 0, 0)
+    assert (tube.mu_s, tube.mu_r) == (c.mu_s_pw, c.mu_r_pw)
+    assert all(w.mu_s > 0 for w in walls(base, c, Geometry.of(base), vibrating=False))
+    baseline = load_spec(REGISTRY / "paper_baseline.json")
+    assert cache_key(base) == cache_key(baseline) != cache_key(own)
 
 
 def test_schema_file_is_current():
