@@ -171,10 +171,10 @@ class Vibration(_Strict):
 class Controls(_Strict):
     """The source's two control experiments (docs/MODEL.md §5), as toggles."""
 
-    frictionless_silo: Literal["none", "side", "floor", "both"] = Field(
+    frictionless_silo: Literal["none", "side", "floor", "both", "all"] = Field(
         default="none",
         description="no sliding or rolling friction on the silo's side wall, its floor, or both "
-                    "(control a; true means both, false none)",
+                    "(control a; true means both, false none); all: the tube's too (the null control)",
     )
     periodic_lateral: bool = Field(default=False,
         description="periodic x, y boundaries (square cell of the silo's area) instead of the side wall")

@@ -5,7 +5,7 @@ Walls, in order: the silo bottom (plane), the silo side (cylinder; absent with
 (solid annulus, vibrated by taichi_dem/drive.py). ``controls.frictionless_silo`` sets sliding
 and rolling friction of the side wall, the floor or both to zero when the vibration starts
 (or, with ``controls.frictionless_fill``, while the bed is poured too); the tube keeps the
-particle-wall coefficients.
+particle-wall coefficients, except in the null control (``all``: every wall frictionless).
 """
 
 from .constants import Constants, derive
@@ -22,14 +22,15 @@ def walls(spec: RunSpec, consts: Constants, geo: Geometry, vibrating: bool) -> l
     frictional = (consts.mu_s_pw, consts.mu_r_pw)
     off = spec.controls.frictionless_silo
     freed = vibrating or spec.controls.frictionless_fill
-    floor_mu = (0.0, 0.0) if freed and off in ("floor", "both") else frictional
-    side_mu = (0.0, 0.0) if freed and off in ("side", "both") else frictional
+    floor_mu = (0.0, 0.0) if freed and off in ("floor", "both", "all") else frictional
+    side_mu = (0.0, 0.0) if freed and off in ("side", "both", "all") else frictional
+    tube_mu = (0.0, 0.0) if freed and off == "all" else frictional
     out = [PlaneWall((0.0, 0.0, geo.bottom), (0.0, 0.0, 1.0), *floor_mu)]
     if not geo.periodic:
         out.append(CylinderWall((0.0, 0.0), geo.silo_radius, *side_mu))
     drive = Drive.of(spec.vibration) if vibrating else Drive()
     out.append(AnnulusWall((0.0, 0.0), geo.tube_r_in, geo.tube_r_out, geo.tube_z_lo, geo.tube_z_hi,
-                           consts.mu_s_pw, consts.mu_r_pw, drive=drive))
+                           *tube_mu, drive=drive))
     return out
 
 

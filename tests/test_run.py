@@ -40,14 +40,15 @@ def test_every_registry_entry_validates():
 
 @pytest.mark.parametrize("setting, floor_free, side_free", [
     ("none", False, False), ("side", False, True), ("floor", True, False), ("both", True, True),
-    ("true", True, True), ("false", False, False)])
+    ("true", True, True), ("false", False, False), ("all", True, True)])
 def test_frictionless_silo_splits_side_wall_and_floor(setting, floor_free, side_free):
     spec = load_spec(REGISTRY / "paper_baseline.json", [f"controls.frictionless_silo={setting}"])
     c = derive(spec)
     floor, side, tube = walls(spec, c, Geometry.of(spec), vibrating=True)
     assert ((floor.mu_s, floor.mu_r) == (0, 0)) == floor_free
     assert ((side.mu_s, side.mu_r) == (0, 0)) == side_free
-    assert (tube.mu_s, tube.mu_r) == (c.mu_s_pw, c.mu_r_pw)
+    tube_mu = (0, 0) if setting == "all" else (c.mu_s_pw, c.mu_r_pw)  # all: the null control
+    assert (tube.mu_s, tube.mu_r) == tube_mu
 
 
 def test_frictionless_fill_pours_against_the_controls_walls():

@@ -284,6 +284,8 @@ def silo_friction(spec: dict, wall: str, c: dict) -> float:
     """μ_s of the silo's floor or side wall: 0 where the spec's ``controls.frictionless_silo``
     frees it (taichi_dem/system.py; the tube keeps μ_s of particle-wall contacts)."""
     off = spec.get("controls", {}).get("frictionless_silo", "none")
+    if off == "all":
+        raise SystemExit("crosscheck: the null control (frictionless_silo 'all', the tube too) is not set up")
     return 0.0 if off in (wall, "both") else c["mu_s_pw"]
 
 
