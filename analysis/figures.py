@@ -15,10 +15,16 @@ STAGE_COLOURS = {"inertial": "#dddddd", "periodic rising": "#cfe3f7", "period-do
 
 
 def shade_stages(ax, stages, period):
+    """Each stage shaded in its colour, the uncertainty of its start hatched."""
     seen = set()
     for st in stages:
         ax.axvspan(st.start / period, st.end / period, color=STAGE_COLOURS.get(st.name, "#eeeeee"), zorder=0,
                    label=None if st.name in seen else st.name)
+        if st.uncertainty > 0:
+            ax.axvspan((st.start - st.uncertainty) / period, (st.start + st.uncertainty) / period, fill=False,
+                       hatch="//", edgecolor="0.6", lw=0, zorder=0,
+                       label=None if "boundary" in seen else "stage boundary, uncertainty")
+            seen.add("boundary")
         seen.add(st.name)
 
 
@@ -156,9 +162,13 @@ def fig_profiles(profiles_by_stage, run=None, errors=None):
     return fig
 
 
-def fig_comparison(series_by_run, period):
-    """Capillary rise (period means) of several runs, e.g. baseline versus controls."""
-    fig, ax = plt.subplots(figsize=(7, 4))
+def fig_comparison(series_by_run, period, inventory_by_run=None):
+    """Capillary rise (period means) of several runs, e.g. baseline versus controls; with
+    ``inventory_by_run`` (the inventory rise, Eq. 29, along ``run``) a second panel of its
+    period means."""
+    panels = 1 if inventory_by_run is None else 2
+    fig, axes = plt.subplots(1, panels, figsize=(7 * panels, 4), squeeze=False)
+    ax = axes[0, 0]
     for k, name in enumerate(series_by_run.run.values):
         colour = f"C{k}"
         rise = series_by_run.capillary_rise.sel(run=name).dropna("time")
@@ -166,10 +176,55 @@ def fig_comparison(series_by_run, period):
         if rise.time[-1] >= period:
             avg = period_average(rise, period)
             ax.plot((avg.period_start + 0.5 * period) / period, avg * 1e3, "o-", color=colour, label=str(name))
-    ax.axhline(0, color="0.5", lw=0.8)
-    ax.set_xlabel("t / T")
+        if inventory_by_run is not None:
+            inv = inventory_by_run.sel(run=name).dropna("time")
+            if inv.sizes["time"] and inv.time[-1] >= period:
+                avg = period_average(inv, period)
+                axes[0, 1].plot((avg.period_start + 0.5 * period) / period, avg * 1e3, "o-", color=colour,
+                                label=str(name))
+    for a in axes[0]:
+        a.axhline(0, color="0.5", lw=0.8)
+        a.set_xlabel("t / T")
+        a.legend(loc="best")
     ax.set_ylabel("capillary rise $H_c - H_{bed}$ [mm]")
-    ax.set_title("capillary rise: baseline and controls (lines: samples, dots: period means)")
-    ax.legend(loc="best")
+    ax.set_title("capillary rise (lines: samples, dots: period means)")
+    if panels == 2:
+        axes[0, 1].set_ylabel("inventory rise [mm]")
+        axes[0, 1].set_title("inventory rise: grains gained (period means)")
+    fig.tight_layout()
+    return fig
+
+
+def fig_rise_measures(run, measures, stages=()):
+    """The rise measures of docs/MODEL.md §10.6 per period, in diameters: (top) the period
+    mean of H_c - H_bed, the rise at the drive's three phases, the inventory rise and the
+    bed's loss; (bottom) H_c above the tube's end at rest, at the three phases; markers per
+    period, lines the two-period means. ``measures``: analysis.rise.period_measures(run)."""
+    T, d = run.period, run.diameter
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+    x = (measures.period_start + 0.5 * T) / T
+    for ax in (a1, a2):
+        shade_stages(ax, stages, T)
+    lines = [("capillary_rise_mean", "$H_c - H_{bed}$, period mean", "k"),
+             ("inventory_rise_mean", "inventory rise (grains gained)", "C3"),
+             ("bed_loss_mean", "bed's loss (its own count)", "C5")]
+    for name, label, colour in lines:
+        a1.plot(x, measures[name] / d, "o", ms=3, color=colour, label=label)
+        a1.plot(x + 0.5, measures[f"{name}_2T"] / d, "-", lw=1, color=colour)
+    for k, phase in enumerate(measures.phase.values):
+        colour = f"C{k}"
+        a1.plot(x, measures.capillary_rise_phase.sel(phase=phase) / d, "s", ms=3, mfc="none", color=colour,
+                label=f"$H_c - H_{{bed}}$ at {phase}")
+        a2.plot(x, measures.column_above_rest_phase.sel(phase=phase) / d, "s", ms=3, mfc="none", color=colour,
+                label=f"at {phase}")
+        a2.plot(x + 0.5, measures.column_above_rest_phase_2T.sel(phase=phase) / d, "-", lw=1, color=colour)
+    a1.axhline(0, color="0.5", lw=0.8)
+    a1.set_ylabel("rise [d]")
+    a1.set_title(f"{run.name}: rise measures (markers: per period, lines: two-period means)")
+    a2.set_ylabel("$H_c - z_{rest}$ [d]")
+    a2.set_xlabel("t / T")
+    a2.set_title("column height above the tube's lower end at rest")
+    for ax in (a1, a2):
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     fig.tight_layout()
     return fig

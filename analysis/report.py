@@ -1,6 +1,8 @@
 """``python -m analysis.report RUN_DIR [RUN_DIR ...] [--out DIR]`` — every figure as PNG
-and a ``summary.json`` per run (steady height, stage intervals, tracer accelerations and
-phase lags, profile extremes), plus a comparison figure when several runs are given.
+and a ``summary.json`` per run (steady rise and inventory rise from two-period means, stage
+intervals with the uncertainty of their boundaries, the rise measures of docs/MODEL.md §10.6
+per period, tracer accelerations and phase lags, profile extremes), plus a comparison
+figure when several runs are given.
 Default output: ``RUN_DIR/report`` (one run) or ``report/`` (several). A sweep directory
 (with ``sweep.json``) gives the final rise against each sweep axis instead."""
 
@@ -10,15 +12,18 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import xarray as xr
 
 from taichi_dem.cli import make_parser
 
-from .figures import fig_column_height, fig_comparison, fig_profiles, fig_snapshot, fig_tracers
+from .figures import fig_column_height, fig_comparison, fig_profiles, fig_rise_measures, fig_snapshot, fig_tracers
 from .flow import convection_figures
 from .heights import steady_state
 from .load import load_run, load_runs, run_labels
+from .phases import drive_phases
 from .profiles import stage_profile_errors, stage_profiles
-from .stages import detect_stages, window_table
+from .rise import period_measures, run_rise_measures
+from .stages import Z, detect_stages, window_table
 from .tracers import acceleration_phases, oscillation_amplitude, phase_lag, tracer_kinematics
 
 TRACER_WINDOW = (5.0, 15.0)  # periods: the paper's window of Fig. 3 (with the tracer set chosen by its start)
@@ -29,17 +34,51 @@ def _num(x):
     return None if math.isnan(x) else x
 
 
-def summarize(run, tol=None) -> tuple[dict, list]:
-    """Summary dict and stages of one run."""
+def _steady(st) -> dict | None:
+    """summary.json's entry of a steady_state result."""
+    if st is None:
+        return None
+    return {"value_m": st["value"], "time_s": st["time"], "time_uncertainty_s": st["uncertainty"],
+            "reached": st["reached"], "tolerance_m": st["tolerance"], "drift_m": _num(st["drift"]),
+            "averaged_over": "two-period means, windows advancing by one period",
+            "tail_periods": st["tail_periods"]}
+
+
+def rise_summary(run, measures) -> dict:
+    """summary.json's rise measures (docs/MODEL.md §10.6): the t = 0 counts and packing,
+    the drive's phases, and per period the period means, the values at the phases and the
+    two-period means [m]."""
+    periods = []
+    for k in range(measures.sizes["period_start"]):
+        at = measures.isel(period_start=k)
+        row = {"period": k + 1}
+        for name in measures.data_vars:
+            v = at[name]
+            row[name + "_m"] = ({str(p): _num(v.sel(phase=p)) for p in v.phase.values} if "phase" in v.dims
+                                else _num(v))
+        periods.append(row)
+    return {**{k: _num(v) for k, v in measures.attrs.items()},
+            "phases": drive_phases(run.spec["vibration"]), "per_period": periods}
+
+
+def summarize(run, tol=None) -> tuple:
+    """Summary dict, stages, profiles and rise measures of one run; ``tol`` [m] (default
+    one diameter) is the steady state's tolerance and the odd-even difference that counts
+    as period doubling."""
     T, d = run.period, run.diameter
+    tol = d if tol is None else tol
     s = run.series
     whole = int(np.floor(float(s.time[-1]) / T + 1e-9))
-    steady = None
-    if whole >= 3:
-        steady = steady_state(s.capillary_rise, T, tol if tol is not None else d, tail_periods=min(3, whole))
-    window = 4 if whole >= 6 else max(2, 2 * (whole // 2))
-    stages = detect_stages(s.column_height, T, window=window,
-                           steady_time=steady["time"] if steady and steady["reached"] else None)
+    measures = period_measures(run) if whole >= 1 else None
+    steady = steady_inventory = None
+    if whole >= 4:
+        steady = steady_state(s.capillary_rise, T, tol)
+        steady_inventory = steady_state(run_rise_measures(run).inventory_rise, T, tol)
+    window = 6 if whole >= 8 else 4
+    reached = steady is not None and steady["reached"]
+    stages = detect_stages(s.column_height, T, window=window, tol=tol,
+                           steady_time=steady["time"] if reached else None,
+                           steady_uncertainty=steady["uncertainty"] if reached else 0.0)
     tracers = [tracer_summary(run, k, whole) for k in run.tracers.tracer.values]
     summary = {
         "run": run.name, "status": run.status.get("state"), "periods": float(s.time[-1]) / T,
@@ -47,11 +86,15 @@ def summarize(run, tol=None) -> tuple[dict, list]:
         "capillary_rise_final_m": _num(s.capillary_rise[-1]),
         "capillary_rise_max_m": _num(s.capillary_rise.max()),
         "capillary_rise_last_period_mean_m": _num(s.capillary_rise.where(s.time >= s.time[-1] - T).mean()),
-        "steady_state": None if steady is None else {"rise_m": steady["value"], "time_s": steady["time"],
-                                                      "reached": steady["reached"]},
+        "capillary_rise_last_two_periods_mean_m": _num(s.capillary_rise.where(s.time >= s.time[-1] - 2 * T).mean())
+        if whole >= 2 else None,
+        "steady_state": _steady(steady), "steady_state_inventory_rise": _steady(steady_inventory),
+        "rise_measures": None if measures is None else rise_summary(run, measures),
         "regime": run.series.attrs.get("regime"),
+        "stage_rule": {"window_periods": window, "doubling_tolerance_m": tol, "z": Z,
+                       "boundary_uncertainty_s": 0.5 * window * T},
         "stages": [st.as_dict() for st in stages],
-        "stage_windows": window_table(s.column_height, T, window) if whole >= window else [],
+        "stage_windows": window_table(s.column_height, T, window, tol) if whole >= window else [],
         "tracers": tracers,
     }
     if run.profiles.sizes["period"]:
@@ -64,7 +107,7 @@ def summarize(run, tol=None) -> tuple[dict, list]:
                                for n in profs.stage.values}
     else:
         profs = errors = None
-    return summary, stages, (profs, errors)
+    return summary, stages, (profs, errors), measures
 
 
 def tracer_summary(run, k, whole: int) -> dict:
@@ -90,7 +133,7 @@ def tracer_summary(run, k, whole: int) -> dict:
 def report_run(run_dir: Path, out: Path) -> dict:
     run = load_run(run_dir)
     out.mkdir(parents=True, exist_ok=True)
-    summary, stages, (profs, errors) = summarize(run)
+    summary, stages, (profs, errors), measures = summarize(run)
     written = []
     window = TRACER_WINDOW if summary["periods"] >= TRACER_WINDOW[1] else None
     figures = [("fig1_snapshot", fig_snapshot(run)), ("fig2_column_height", fig_column_height(run, stages)),
@@ -98,6 +141,8 @@ def report_run(run_dir: Path, out: Path) -> dict:
     if profs is not None:
         figures.append(("fig4_profiles", fig_profiles(profs, run, errors)))
     figures += convection_figures(run, stages)
+    if measures is not None:
+        figures.append(("fig6_rise_measures", fig_rise_measures(run, measures, stages)))
     for name, fig in figures:
         path = out / f"{name}.png"
         fig.savefig(path)
@@ -149,11 +194,13 @@ def main(argv=None) -> int:
     matplotlib.use("Agg")  # files only: no window, whatever the machine's default backend
     p = make_parser(
         "analysis.report", "report",
-        "Every figure as PNG (fig1_snapshot, fig2_column_height, fig3_tracers, fig4_profiles)\n"
-        "and a summary.json per run (steady rise, stage intervals, tracer accelerations,\n"
-        "amplitudes and phase lags, profile extremes), plus comparison_rise.png when several\n"
-        "runs are given. A sweep directory (with sweep.json) gives the final rise against\n"
-        "each sweep axis instead (sweep_<axis>.png, sweep_summary.json).",
+        "Every figure as PNG (fig1_snapshot, fig2_column_height, fig3_tracers, fig4_profiles,\n"
+        "fig5_convection_*, fig6_rise_measures) and a summary.json per run (steady rise and\n"
+        "inventory rise, stage intervals with their uncertainty, the rise measures per period,\n"
+        "tracer accelerations, amplitudes and phase lags, profile extremes), plus\n"
+        "comparison_rise.png when several runs are given. A sweep directory (with sweep.json)\n"
+        "gives the final rise against each sweep axis instead (sweep_<axis>.png,\n"
+        "sweep_summary.json).",
         examples=[("runs/quick_baseline", "figures and summary.json into runs/quick_baseline/report"),
                   ("runs/quick_baseline runs/quick_frictionless_silo --out report",
                    "both runs, each in report/<label>, and comparison_rise.png"),
@@ -179,7 +226,8 @@ def main(argv=None) -> int:
         summaries.append(report_run(r, target))
         print(f"{r}: wrote {target}")
     if not single:
-        fig = fig_comparison(load_runs(args.runs, labels), runs[0].period)
+        inventory = xr.concat([run_rise_measures(r).inventory_rise for r in runs], dim="run", join="outer")
+        fig = fig_comparison(load_runs(args.runs, labels), runs[0].period, inventory.assign_coords(run=labels))
         fig.savefig(base / "comparison_rise.png")
         (base / "summary.json").write_text(json.dumps({"runs": summaries}, indent=2))
     return 0

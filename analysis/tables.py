@@ -1,8 +1,10 @@
 """``python -m analysis.tables RUN_DIR [RUN_DIR ...]`` — the tables docs/RESULTS.md quotes,
 as Markdown: the set-up of each run in the dimensionless numbers that matter (tube/d, A/d,
-immersion/A, floor clearance, silo/tube, Γ) with the measured initial bed, and the
-per-period rise with its spread (standard deviation over the period's samples, and the
-range)."""
+immersion/A, floor clearance, silo/tube, Γ) with the measured initial bed; the per-period
+rise with its spread (standard deviation over the period's samples, and the range) beside
+the measures a column in flight cannot fool (docs/MODEL.md §10.6: the inventory rise, the
+bed's loss, H_c above the tube's end at rest, the rise at fixed phases of the drive, and
+two-period means); the values at each phase of each period; and block means."""
 
 import argparse
 import math
@@ -13,10 +15,12 @@ import numpy as np
 import pandas as pd
 
 from .load import load_run
+from .phases import PHASES
+from .rise import period_measures, run_rise_measures
 
 
 def setup(run) -> dict:
-    """Dimensionless set-up of a run from its spec and its measured initial bed."""
+    """Dimensionless set-up of a run from its spec and its measured initial bed and column."""
     sp, attrs = run.spec, run.series.attrs
     d = sp["particles"]["diameter"]
     vib, tube, silo = sp["vibration"], sp["tube"], sp["silo"]
@@ -24,6 +28,7 @@ def setup(run) -> dict:
     highest = 2 * amp if vib.get("start") == "rest_lowest" else amp
     bed = float(attrs.get("bed_surface_outside_m", float("nan")))
     omega = 2 * math.pi * vib["frequency"]
+    inventory = run_rise_measures(run).attrs
     return {
         "d [mm]": d * 1e3, "particles": sp["particles"]["count"],
         "tube / d": tube["inner_diameter"] / d, "A / d": amp / d,
@@ -36,38 +41,79 @@ def setup(run) -> dict:
         "bulk packing fraction at t = 0": float(attrs.get("bed_packing_fraction", float("nan"))),
         "layering at t = 0": float(attrs.get("bed_layering", float("nan"))),
         "Q6 at t = 0": float(attrs.get("bed_q6", float("nan"))),
+        "particles in the tube at t = 0": inventory["tube_particles_t0"],
+        "column packing fraction at t = 0 (Eq. 29)": inventory["column_packing_fraction"],
+        "particles in the outside bed at t = 0": inventory["bed_particles_t0"],
     }
 
 
 def period_table(run) -> pd.DataFrame:
     """Per whole period: mean, standard deviation and range of the capillary rise [d], the
-    mean column and bed heights and the bed's lowest [mm], and the mean number of particles
-    in the tube."""
+    mean column and bed heights and the bed's lowest [mm], the mean number of particles in
+    the tube; the period means of H_c - z_rest, the inventory rise and the bed's loss, the
+    rise at the drive's three phases [d], and the two-period means (this period and the
+    next) of the rise and the inventory rise [d]."""
     s, T, d = run.series, run.period, run.diameter
+    m = period_measures(run)
     t = s.time.values
     rows = []
     for k in range(int(np.floor(t[-1] / T + 1e-9))):
         sel = (t >= k * T - 1e-9 * T) & (t < (k + 1) * T - 1e-9 * T)
         rise = s.capillary_rise.values[sel] / d
+        at = m.isel(period_start=k)
         rows.append({"period": k + 1, "rise mean [d]": rise.mean(), "rise sd [d]": rise.std(ddof=1),
                      "rise min [d]": rise.min(), "rise max [d]": rise.max(),
                      "H_c mean [mm]": s.column_height.values[sel].mean() * 1e3,
                      "bed mean [mm]": s.bed_height.values[sel].mean() * 1e3,
                      "bed min [mm]": s.bed_height.values[sel].min() * 1e3,
-                     "particles in tube": s.tube_particles.values[sel].mean()})
+                     "particles in tube": s.tube_particles.values[sel].mean(),
+                     "H_c - z_rest mean [d]": float(at.column_above_rest_mean) / d,
+                     "inventory rise mean [d]": float(at.inventory_rise_mean) / d,
+                     "bed loss mean [d]": float(at.bed_loss_mean) / d,
+                     **{f"rise at {p} [d]": float(at.capillary_rise_phase.sel(phase=p)) / d for p in PHASES},
+                     "rise 2T mean [d]": float(at.capillary_rise_mean_2T) / d,
+                     "inventory rise 2T mean [d]": float(at.inventory_rise_mean_2T) / d})
     return pd.DataFrame(rows)
+
+
+def phase_table(run) -> pd.DataFrame:
+    """Per whole period and phase of the drive (lowest, rising mid-stroke, top): H_c - z_rest
+    and the rise [d], the bed's height [mm], the inventory rise [d], and the two-period means
+    (this period and the next) of H_c - z_rest, the rise and the inventory rise [d]."""
+    m, d = period_measures(run), run.diameter
+    rows = []
+    for k in range(m.sizes["period_start"]):
+        for p in PHASES:
+            at = m.isel(period_start=k).sel(phase=p)
+            rows.append({"period": k + 1, "phase": p, "H_c - z_rest [d]": float(at.column_above_rest_phase) / d,
+                         "bed [mm]": float(at.bed_height_phase) * 1e3, "rise [d]": float(at.capillary_rise_phase) / d,
+                         "inventory rise [d]": float(at.inventory_rise_phase) / d,
+                         "H_c - z_rest 2T [d]": float(at.column_above_rest_phase_2T) / d,
+                         "rise 2T [d]": float(at.capillary_rise_phase_2T) / d,
+                         "inventory rise 2T [d]": float(at.inventory_rise_phase_2T) / d})
+    return pd.DataFrame(rows)
+
+
+BLOCK_MEASURES = ("inventory rise mean [d]", "bed loss mean [d]", "H_c - z_rest mean [d]",
+                  *(f"rise at {p} [d]" for p in PHASES))
 
 
 def block_means(table: pd.DataFrame, size: int) -> pd.DataFrame:
     """Means and standard deviations of the period means over blocks of ``size`` periods, the
-    bed's mean and lowest height in the block and the mean number of particles in the tube."""
+    bed's mean and lowest height in the block and the mean number of particles in the tube;
+    then the mean and standard deviation over the block of each of BLOCK_MEASURES."""
     g = (table["period"] - 1) // size
     out = table.groupby(g).agg(first=("period", "min"), last=("period", "max"),
                                mean=("rise mean [d]", "mean"), sd=("rise mean [d]", "std"),
                                bed=("bed mean [mm]", "mean"), bed_min=("bed min [mm]", "min"),
                                tube=("particles in tube", "mean"))
-    return out.rename(columns={"mean": "rise, mean of period means [d]", "sd": "sd of period means [d]",
-                               "bed": "bed mean [mm]", "bed_min": "bed min [mm]", "tube": "particles in tube"})
+    out = out.rename(columns={"mean": "rise, mean of period means [d]", "sd": "sd of period means [d]",
+                              "bed": "bed mean [mm]", "bed_min": "bed min [mm]", "tube": "particles in tube"})
+    for name in BLOCK_MEASURES:
+        short = name.replace(" mean [d]", "").replace(" [d]", "")
+        out[f"{short}, mean [d]"] = table.groupby(g)[name].mean()
+        out[f"{short}, sd [d]"] = table.groupby(g)[name].std()
+    return out
 
 
 def markdown(df: pd.DataFrame, digits: int = 3) -> str:
@@ -94,6 +140,8 @@ def main(argv=None) -> int:
         table = period_table(r)
         print(f"\n### {r.name}: per period ({r.status.get('state')}, {len(table)} whole periods)\n")
         print(markdown(table))
+        print(f"\n{r.name}: at fixed phases of the drive\n")
+        print(markdown(phase_table(r)))
         print(f"\n{r.name}: blocks of {args.block} periods\n")
         print(markdown(block_means(table, args.block)))
     return 0

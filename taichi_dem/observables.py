@@ -3,13 +3,14 @@ names, units and files are the variable table's (variables.py).
 
 Per sample: z-histograms of the particles in the tube's core cylinder (r < r_in, at any
 height, so the column's surface is defined even when it sinks below the tube's lower end)
-and outside the tube (r > r_out), kinetic energy, contact count, mean vertical velocity of
-the particles inside the tube (r < r_in, above its lower end), and sums for the radial
-profile of their v_z in equal-width bins of r, each at least one diameter wide, spanning the
-disc that centres can reach, r <= r_in - R. Only these small arrays move to the host. The
-reduction is parallel and still bitwise reproducible: counts are
-integers (atomics in any order are exact), and the floating-point sums are taken by fixed
-blocks of particles, each summed in slot order, then over the blocks in order.
+and outside the tube (r > r_out; its total is the outside bed's count, Eq. 30), kinetic
+energy, contact count, mean vertical velocity of the particles inside the tube (r < r_in,
+above its lower end), and sums for the radial profile of their v_z in equal-width bins of
+r, each at least one diameter wide, spanning the disc that centres can reach, r <= r_in - R.
+Only these small arrays move to the host. The reduction is parallel and still bitwise
+reproducible: counts are integers (atomics in any order are exact), and the floating-point
+sums are taken by fixed blocks of particles, each summed in slot order, then over the
+blocks in order.
 
 Free-surface height of a region (inside / outside the tube; variables.SURFACE): with n_layer
 the number of spheres in one close-packed monolayer of the region's cross-section (packing
@@ -164,13 +165,14 @@ class Observer:
         """One time-series record (SI units); accumulates the radial profile."""
         self._reduce(tube_lo)
         sums = dict(zip(SUMS, self.sums.to_numpy()))
+        hist_out = self.hist_out.to_numpy()
         column = self.surface(self.hist_in.to_numpy(), self.layer_in)
-        bed = self.surface(self.hist_out.to_numpy(), self.layer_out)
+        bed = self.surface(hist_out, self.layer_out)
         n_tube = sums["tube_particles"]
         return {"column_height": column, "bed_height": bed, "capillary_rise": column - bed,
                 "tube_mean_vz": sums["tube_vz_sum"] / n_tube if n_tube else float("nan"),
-                "tube_particles": int(n_tube), "kinetic_energy": sums["kinetic_energy"],
-                "contacts": int(sums["contacts"])}
+                "tube_particles": int(n_tube), "bed_particles": int(hist_out.sum()),
+                "kinetic_energy": sums["kinetic_energy"], "contacts": int(sums["contacts"])}
 
     def take_profile(self) -> tuple[np.ndarray, np.ndarray]:
         """Mean v_z per (r/r_in)^2 bin since the last call, and the counts; then reset."""

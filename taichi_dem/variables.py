@@ -78,6 +78,8 @@ VARIABLES = (
         ("kinetic_energy", ("time",), "f8", "J", "translational plus rotational kinetic energy of all particles",
          "device"),
         ("tube_particles", ("time",), "i8", "1", "number of particles inside the tube", "device"),
+        ("bed_particles", ("time",), "i8", "1",
+         "number of particles outside the tube (r > tube outer radius, at any height)", "device"),
         ("contacts", ("time",), "i8", "1", "number of particle-particle contacts", "device"),
     ])
     + _vars("tracers", [

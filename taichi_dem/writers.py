@@ -15,6 +15,8 @@ import numpy as np  # noqa: E402
 
 from .variables import COMPRESSED, DEFINITIONS, FILE_ATTRS, FILES, VARIABLE_ATTRS, of_file  # noqa: E402
 
+MISSING = {"f8": np.nan, "f4": np.float32(np.nan), "i8": -1, "i4": -1}  # fill of a variable added later
+
 
 class RecordFile:
     """A NetCDF file with one unlimited record dimension ``record_dim`` plus fixed dims.
@@ -22,7 +24,9 @@ class RecordFile:
     ``layout`` is its rows of the variable table (variables.py); variables whose dims lack the
     record dimension are static and written once with ``write_static``. A fixed dimension of
     size None is ragged (unlimited): each record appends its run of it, whose length a count
-    variable (attribute ``sample_dimension``) holds (CF contiguous ragged array).
+    variable (attribute ``sample_dimension``) holds (CF contiguous ragged array). An existing
+    file (a run continued by a version with new variables) gains the variables it lacks,
+    with a ``_FillValue`` that its earlier records hold, so that readers see them missing.
     """
 
     def __init__(self, path: Path, record_dim: str, fixed_dims: dict, layout: list, attrs: dict,
@@ -34,12 +38,26 @@ class RecordFile:
                 for name, size in fixed_dims.items():
                     ds.createDimension(name, size)
                 for v in layout:
-                    var = ds.createVariable(v.name, np.dtype(v.dtype), v.dims, zlib=compress, complevel=4)
-                    var.units, var.long_name = v.units, v.long_name
-                    if v.name in DEFINITIONS:
-                        var.definition = DEFINITIONS[v.name]
-                    var.setncatts(VARIABLE_ATTRS.get((v.file, v.name), {}))
+                    self._create(ds, v, compress)
                 ds.setncatts(attrs)
+        else:
+            with netCDF4.Dataset(self.path) as ds:
+                missing = [v for v in layout if v.name not in ds.variables]
+            if missing:
+                with netCDF4.Dataset(self.path, "a") as ds:
+                    for v in missing:
+                        var = self._create(ds, v, compress, fill_value=MISSING[v.dtype])
+                        var.comment = "added when the run was continued: earlier records hold the fill value"
+
+    @staticmethod
+    def _create(ds, v, compress: bool, fill_value=None):
+        """Variable ``v`` of the table in ``ds``, with its attributes."""
+        var = ds.createVariable(v.name, np.dtype(v.dtype), v.dims, zlib=compress, complevel=4, fill_value=fill_value)
+        var.units, var.long_name = v.units, v.long_name
+        if v.name in DEFINITIONS:
+            var.definition = DEFINITIONS[v.name]
+        var.setncatts(VARIABLE_ATTRS.get((v.file, v.name), {}))
+        return var
 
     def __len__(self) -> int:
         with netCDF4.Dataset(self.path) as ds:

@@ -13,16 +13,19 @@ def series(t, values, name="column_height"):
     return xr.DataArray(values, coords={"time": t}, dims="time", name=name, attrs={"units": "m"})
 
 
-def test_stage_detection_finds_the_switch_to_period_doubling():
-    t = np.arange(0, 20 * T, T / 50)
+@pytest.mark.parametrize("window", [4, 6])
+def test_stage_detection_finds_the_switch_to_period_doubling(window):
+    t = np.arange(0, 26 * T, T / 50)  # a stage lasts two disjoint windows: 17 T of doubling
     t_switch = 9 * T
     h = np.where(t < t_switch, 1e-3 * np.sin(2 * np.pi * t / T), 2e-3 * np.sin(np.pi * (t - t_switch) / T))
     h = h + 1e-4 * t / T  # a slow rise on top
-    stages = an.detect_stages(series(t, h), T, window=4, inertial_periods=2)
+    stages = an.detect_stages(series(t, h), T, window=window, inertial_periods=2)
     names = [s.name for s in stages]
     assert names == ["inertial", "periodic rising", "period-doubling rising"]
-    switch = stages[2].start
-    assert abs(switch - t_switch) <= 1.0 * T
+    switch = stages[2]
+    assert switch.uncertainty == pytest.approx(0.5 * window * T)  # the boundary's stated uncertainty
+    assert abs(switch.start - t_switch) <= switch.uncertainty  # holds the true switch
+    assert stages[1].uncertainty == 0.0  # the inertial stage ends at 2 T by definition
     assert stages[-1].end == pytest.approx(t[-1])
 
 
@@ -32,21 +35,21 @@ def test_one_tall_excursion_is_not_a_stage():
     bump = (t >= 10 * T) & (t < 11 * T)
     h = h + np.where(bump, 6e-3 * np.sin(np.pi * (t - 10 * T) / T), 0.0)  # one excursion, 1 T long
     da = series(t, h)
-    own = [w[2] for w in an.window_kinds(da, T, window=4)]
-    assert "period-doubling" in own  # the windows around it alone would call it one
+    table = an.window_table(da, T, window=4)
+    assert any(w["ratio_f2_f"] > 1 for w in table)  # P(f/2) > P(f) alone would call it one
     names = [s.name for s in an.detect_stages(da, T, window=4, inertial_periods=2)]
     assert names == ["inertial", "periodic rising"]
-    table = an.window_table(da, T, window=4)
-    assert len(table) == len(own) and all(w["lasting_kind"] == "periodic" for w in table)
+    assert all(w["lasting_kind"] == "periodic" for w in table)
     assert table[10]["ratio_f2_f"] == pytest.approx(table[10]["power_f2"] / table[10]["power_f"])
 
 
 def test_stage_detection_marks_terminal_after_steady_state():
     t = np.arange(0, 12 * T, T / 50)
     h = 1e-3 * np.sin(np.pi * t / T)
-    stages = an.detect_stages(series(t, h), T, window=2, steady_time=8 * T)
+    stages = an.detect_stages(series(t, h), T, window=4, steady_time=8 * T, steady_uncertainty=T)
     assert [s.name for s in stages] == ["inertial", "period-doubling rising", "period-doubling terminal"]
     assert stages[2].start == pytest.approx(8 * T)
+    assert stages[2].uncertainty == pytest.approx(T)  # the steady state's, not a switch of kind
 
 
 def test_spectral_power_of_pure_tones():
@@ -140,3 +143,83 @@ def test_oscillation_amplitude_ignores_the_drift():
     detrended = da - 0.01 * da.time / T
     assert float(an.oscillation_amplitude(detrended, T)) == pytest.approx(0.003, rel=1e-3)
     assert float(an.oscillation_amplitude(da, T, start=2 * T)) > 0.003
+
+
+# -- stages and steady state under period doubling (docs/MODEL.md §10.2) ----------------------
+
+D = 6e-4  # m: a grain diameter of the synthetic series
+S = 50  # samples per period
+
+
+def doubled_steady(periods=40, onset=20, alternation=8 * D):
+    """A rise that grows to 130 d by ``onset`` periods and stays, while odd and even periods
+    differ by ``alternation`` (a period-mean offset plus a waveform of period 2T) throughout,
+    with the tube's period-T oscillation on top."""
+    t = np.arange(0, periods * T + 1e-12, T / S)
+    k = np.floor(t / T + 1e-9).astype(int)
+    level = 130 * D * np.minimum(t / (onset * T), 1.0)
+    odd_even = 0.5 * alternation * (-1.0) ** k * (1 + 0.5 * np.sin(2 * np.pi * t / T))
+    return t, level + odd_even + 10 * D * np.sin(2 * np.pi * t / T)
+
+
+def test_steady_state_of_a_doubled_series_from_two_period_means():
+    t, h = doubled_steady()
+    da = series(t, h, "capillary_rise")
+    per_period = an.period_average(da, T).values
+    assert np.ptp(per_period[-10:]) > 7 * D  # single periods never settle within 1 d
+    st = an.steady_state(da, T, tol=D)
+    assert st["reached"] and st["tolerance"] == D and st["uncertainty"] == T
+    assert st["value"] == pytest.approx(130 * D, abs=1e-12)
+    assert abs(st["time"] - 20 * T) <= st["uncertainty"]  # steady from 20 T on
+    assert abs(st["drift"]) < 1e-12
+    np.testing.assert_allclose(st["two_period_averages"].values[20:], 130 * D, atol=1e-12)
+
+
+def test_a_growing_series_is_never_steady():
+    t = np.arange(0, 40 * T + 1e-12, T / S)
+    for slope in (0.2, 0.5, 2.0):  # d per period; at 0.2 the last 5 periods stay within 1 d
+        da = series(t, slope * D * t / T + 10 * D * np.sin(2 * np.pi * t / T), "capillary_rise")
+        st = an.steady_state(da, T, tol=D)
+        assert not st["reached"], slope
+
+
+def test_periodic_series_has_no_doubling_and_a_doubled_one_its_exact_odd_even_difference():
+    t = np.arange(0, 30 * T + 1e-12, T / S)
+    periodic = 1e-3 * np.sin(2 * np.pi * t / T) + 3e-4 * np.sin(4 * np.pi * t / T) + 2e-4 * t / T
+    wins = an.window_kinds(series(t, periodic), T)
+    assert {w["kind"] for w in wins} == {"periodic"}
+    assert max(w["doubling_m"] for w in wins) < 1e-15
+    b = 5e-4  # H_c(k, phase) alternates by b sin(pi phase): odd - even = 2 b sin(pi phase), rms sqrt(2) b
+    doubled = periodic + b * np.sin(np.pi * t / T)
+    wins = an.window_kinds(series(t, doubled), T)
+    assert {w["kind"] for w in wins} == {"period-doubling"}
+    np.testing.assert_allclose([w["doubling_m"] for w in wins], np.sqrt(2) * b, rtol=1e-9)
+    assert [s.name for s in an.detect_stages(series(t, doubled), T)] == ["inertial", "period-doubling rising"]
+    assert {w["kind"] for w in an.window_kinds(series(t, doubled), T, tol=2 * b)} == {"periodic"}  # below tol
+
+
+def test_a_growing_noisy_staircase_is_not_period_doubling():
+    """Grains entering by random amounts once a period: P(f/2) > P(f) in many windows, but
+    the alternation is not consistent over the window, so no lasting doubling."""
+    t = np.arange(0, 40 * T + 1e-12, T / S)
+    k = np.floor(t / T + 1e-9).astype(int)
+    steps = np.cumsum(np.random.default_rng(7).normal(0.0, 5e-4, k.max() + 1))
+    h = 2e-4 * np.sin(2 * np.pi * t / T) + 0.01 * (1 - np.exp(-t / (8 * T))) + steps[k]
+    table = an.window_table(series(t, h), T)
+    spectral = [{"kind": "period-doubling" if w["ratio_f2_f"] > 1 else "periodic"} for w in table]
+    assert "period-doubling" in an.persistent_kinds(spectral, 6)  # P(f/2) > P(f) would make it a stage
+    assert all(w["lasting_kind"] == "periodic" for w in table)
+    assert [s.name for s in an.detect_stages(series(t, h), T)] == ["inertial", "periodic rising"]
+
+
+def test_stage_boundary_of_a_growing_doubling_series_and_its_steady_terminal_stage():
+    t, h = doubled_steady(periods=50, onset=30)
+    k = np.floor(t / T + 1e-9).astype(int)
+    h = np.where(k < 12, h - 0.5 * 8 * D * (-1.0) ** k * (1 + 0.5 * np.sin(2 * np.pi * t / T)), h)  # doubles from 12 T
+    da = series(t, h)
+    st = an.steady_state(da, T, tol=D)
+    stages = an.detect_stages(da, T, tol=D, steady_time=st["time"], steady_uncertainty=st["uncertainty"])
+    assert [s.name for s in stages] == ["inertial", "periodic rising", "period-doubling rising",
+                                        "period-doubling terminal"]
+    assert abs(stages[2].start - 12 * T) <= stages[2].uncertainty == pytest.approx(3 * T)
+    assert abs(stages[3].start - 30 * T) <= stages[3].uncertainty == pytest.approx(T)  # steady from 30 T

@@ -17,7 +17,7 @@ def test_report_writes_every_figure_and_a_summary(analysis_run, tmp_path):
     out = tmp_path / "report"
     assert report_main([str(analysis_run), "--out", str(out)]) == 0
     for name in ("fig1_snapshot", "fig2_column_height", "fig3_tracers", "fig4_profiles", "fig5_convection_tube",
-                 "fig5_convection_lab"):
+                 "fig5_convection_lab", "fig6_rise_measures"):
         png = out / f"{name}.png"
         assert png.stat().st_size > 10_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     summary = json.loads((out / "summary.json").read_text())
@@ -28,6 +28,11 @@ def test_report_writes_every_figure_and_a_summary(analysis_run, tmp_path):
         assert tr["mean_down_acceleration_g"] > 0 and tr["mean_up_acceleration_g"] > 0
         assert 0 <= tr["phase_lag_periods"] < 1
     assert summary["profiles"]
+    rise = summary["rise_measures"]
+    assert rise["phases"] == {"lowest": 0.75, "mid_rising": 0.0, "top": 0.25} and len(rise["per_period"]) == 1
+    assert set(rise["per_period"][0]["capillary_rise_phase_m"]) == {"lowest", "mid_rising", "top"}
+    assert rise["tube_particles_t0"] > 0 and rise["bed_particles_t0"] > 0
+    assert summary["stage_rule"]["doubling_tolerance_m"] == summary["diameter_m"]
 
 
 def test_report_compares_several_runs(analysis_run, tiny_run, tmp_path):

@@ -69,6 +69,7 @@ def test_sample_matches_numpy(system):
     np.testing.assert_array_equal(obs.hist_in.to_numpy(), np.bincount(kz[core], minlength=obs.nz))
     outside = r > geo.tube_r_out
     np.testing.assert_array_equal(obs.hist_out.to_numpy(), np.bincount(kz[outside], minlength=obs.nz))
+    assert got["bed_particles"] == int(outside.sum()) > 0
     nb = spec.profile_bin_count()
     assert (geo.tube_r_in - c.radius) / nb >= 2 * c.radius  # bins at least one diameter wide
     b = np.minimum(np.floor(r[inside] / (geo.tube_r_in - c.radius) * nb).astype(int), nb - 1)
@@ -129,3 +130,71 @@ def test_tracer_set_chosen_later_spans_the_column_at_that_time(system):
     assert z[0] < z_lo + 2 * d and z[-1] > top + 0.004 - 2 * d  # bottom and top of the column then
     np.testing.assert_array_equal(sets.static()["tracer_period"], [0.0] * 4 + [2.0] * 4)
     np.testing.assert_array_equal(sets.z0[4:], z)
+
+
+def column_and_bed(geo, d, n):
+    """``n`` centres: an FCC column in the tube's core, from 2 d below its lower end to 10 d
+    above it, and the rest as a bed outside the tube, layer by layer from below."""
+    half = geo.lateral_reach
+    x = fcc_block(40 * n, d, (-half, -half), (half, half), geo.tube_z_lo - 2 * d, jitter=0.05, seed=5)
+    r = np.hypot(x[:, 0], x[:, 1])
+    core = x[(r < geo.tube_r_in - d / 2) & (x[:, 2] < geo.tube_z_lo + 10 * d)]
+    bed = x[(r > geo.tube_r_out + d / 2) & (r < geo.silo_radius - d / 2)][: n - len(core)]
+    return np.concatenate([core, bed])
+
+
+def rise_of(samples, tube_z, geo, spec):
+    """analysis.rise_measures of the samples as a run's time series."""
+    import xarray as xr
+
+    from analysis import rise_measures
+
+    keys = ("column_height", "bed_height", "tube_particles", "bed_particles")
+    ds = xr.Dataset({k: ("time", [s[k] for s in samples]) for k in keys},
+                    coords={"time": np.arange(len(samples), dtype=float)}, attrs={"tube_inner_radius_m": geo.tube_r_in})
+    ds["tube_z"] = ("time", tube_z)
+    return rise_measures(ds, spec.particles.diameter, geo.tube_z_lo, spec.silo.bottom)
+
+
+def test_rigid_lift_and_grains_added_at_the_tube_end_on_device_counts(system):
+    """Eqs. 29-30 on states counted by the device: lifting the column with the tube by 3 mm
+    moves H_c by 3 mm and the inventory rise not at all; shifting the column up by one FCC
+    cell (sqrt 2 d, two layers) and filling the gap at the tube's end with grains taken from
+    the bed raises the inventory by the grains' count times the column's height per grain,
+    which is that cell to a few per cent, and the bed's loss by its own."""
+    spec, c, geo, eng = system
+    saved = eng.get_state()
+    d, lo = spec.particles.diameter, geo.tube_z_lo
+    obs = Observer(eng, geo, c.radius, spec.profile_bin_count())
+    x = column_and_bed(geo, d, N)
+    r = np.hypot(x[:, 0], x[:, 1])
+    column = (r < geo.tube_r_in) & (x[:, 2] >= lo)
+    try:
+        eng.set_state(x, consts=c)
+        first = obs.sample(lo)
+        lift = 0.003
+        eng.set_state(x + np.where(column[:, None], [0.0, 0.0, lift], 0.0), consts=c)
+        lifted = obs.sample(lo + lift)
+        m = rise_of([first, lifted], [lo, lo + lift], geo, spec)
+        assert lifted["capillary_rise"] - first["capillary_rise"] == pytest.approx(lift, abs=obs.dz)
+        assert m.inventory_rise.values.tolist() == [0.0, 0.0] and m.bed_loss.values.tolist() == [0.0, 0.0]
+
+        cell = math.sqrt(2.0) * d
+        gap = column & (x[:, 2] < lo + cell)
+        outside = np.nonzero(r > geo.tube_r_out)[0]
+        taken = outside[np.argsort(x[outside, 2])[-gap.sum():]]  # the bed's highest grains
+        y = x + np.where(column[:, None], [0.0, 0.0, cell], 0.0)
+        y[taken] = x[gap]
+        eng.set_state(y, consts=c)
+        added = obs.sample(lo)
+        m = rise_of([first, added], [lo, lo], geo, spec)
+        n = int(gap.sum())
+        assert added["tube_particles"] - first["tube_particles"] == n > 0
+        assert first["bed_particles"] - added["bed_particles"] == n
+        assert float(m.inventory_rise[1]) == pytest.approx(n * m.attrs["height_per_grain_column_m"], rel=1e-12)
+        assert float(m.inventory_rise[1]) == pytest.approx(cell, rel=0.05)
+        assert added["column_height"] - first["column_height"] == pytest.approx(cell, abs=obs.dz)
+        assert float(m.bed_loss[1]) == pytest.approx(n * m.attrs["height_per_grain_bed_m"], rel=1e-12)
+        assert m.attrs["height_per_grain_bed_m"] > 0
+    finally:
+        eng.restore(saved)

@@ -2,6 +2,7 @@
 
 import re
 
+import numpy as np
 import xarray as xr
 
 from taichi_dem.observables import SUMS
@@ -33,3 +34,24 @@ def test_device_sums_feed_table_variables():
     series = {v.name for v in VARIABLES if v.file == "timeseries"}
     assert {"kinetic_energy", "contacts", "tube_particles"} <= set(SUMS) & series
     assert "tube_vz_sum" in SUMS and "tube_mean_vz" in series  # the mean is the sum over the count
+
+
+def test_a_file_written_before_a_variable_existed_gains_it_missing(tmp_path):
+    """--resume or --extend of a run started before ``bed_particles`` existed: the time series
+    gains the variable, its earlier records read as missing (NaN), later ones as written,
+    also after the truncation to the checkpoint."""
+    from taichi_dem.writers import RecordFile, open_outputs
+
+    old = [v for v in of_file("timeseries") if v.name != "bed_particles"]
+    record = {v.name: 1 for v in old}
+    f = RecordFile(tmp_path / "timeseries.nc", "time", {}, old, {"title": "old"})
+    for k in range(3):
+        f.append(**{**record, "time": float(k)})
+    f = open_outputs(tmp_path, ["timeseries"], {}, {"title": "new"})["timeseries"]
+    f.truncate(2)  # the checkpoint was at sample 1
+    f.append(**{**record, "time": 2.0, "bed_particles": 7})
+    ds = xr.load_dataset(tmp_path / "timeseries.nc")
+    assert np.isnan(ds.bed_particles.values[:2]).all()
+    assert float(ds.bed_particles[2]) == 7 and ds.sizes["time"] == 3
+    assert ds.bed_particles.attrs["units"] == "1" and "long_name" in ds.bed_particles.attrs
+    assert ds.tube_particles.dtype.kind == "i"  # variables there from the start are untouched
