@@ -20,7 +20,10 @@
    coordination) and the levelled surfaces; kept as ``bed_*`` entries with the state.
 
 The settled state (contact history included) is cached as an .npz keyed by a hash of the
-spec fields that determine it (and of the packing file's bytes). ``controls.frictionless_silo``
+spec fields that determine it (and of the packing file's bytes), written atomically with a
+checksum (taichi_dem/atomic.py). An entry that cannot be read or fails its checksum is moved
+aside (``*.damaged``) and the bed is poured again; a cache that cannot be written costs the
+cache, not the run. ``controls.frictionless_silo``
 is not among them: the control changes the walls only when the vibration starts, so the
 baseline and control (a) start from the same packing; with ``controls.frictionless_fill`` the
 control pours its own bed against frictionless walls, and the key holds it.
@@ -30,13 +33,14 @@ import hashlib
 import json
 import math
 import os
+import sys
 from pathlib import Path
 
 import numpy as np
 
 from . import __version__
+from .atomic import DamagedFile, load_arrays, save_arrays, set_aside
 from .constants import derive
-from .rundir import save_arrays
 from .system import Geometry, build_engine
 
 
@@ -207,16 +211,48 @@ def starting_positions(spec, geo: Geometry, n: int, progress=None) -> np.ndarray
     return x  # Engine.set_state wraps periodic axes into the cell
 
 
-def fill(spec, cache_dir: Path | None = None, progress=None) -> dict:
+def _stderr(text: str) -> None:
+    print(f"warning: {text}", file=sys.stderr, flush=True)
+
+
+def read_cache(path: Path, warn) -> dict | None:
+    """The cached packing at ``path``; None if there is none or it is damaged (then it is
+    moved aside to ``*.damaged`` and ``warn`` says so)."""
+    if not path.exists():
+        return None
+    try:
+        return load_arrays(path)
+    except DamagedFile as err:
+        warn(f"the cached packing {err}: {set_aside(path)}; pouring the bed again")
+        return None
+
+
+def write_cache(path: Path, state: dict, warn) -> bool:
+    """Cache ``state`` at ``path``; False (``warn`` says why) if it cannot be written."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        save_arrays(path, state)
+    except OSError as err:
+        warn(f"could not cache the packing as {path} ({err.strerror or err}); the run goes on without it")
+        return False
+    return True
+
+
+def fill(spec, cache_dir: Path | None = None, progress=None, warn=_stderr) -> dict:
     """The settled, levelled initial state of ``spec`` (an Engine.get_state dict, plus the
-    bed's measures as 0-d ``bed_*`` arrays)."""
+    bed's measures as 0-d ``bed_*`` arrays). ``warn(text)`` hears of a damaged or unwritable
+    cache."""
     cache_dir = Path(cache_dir or default_cache_dir())
-    path = cache_dir / f"fill-{cache_key(spec)}.npz"
-    if path.exists():
+    try:
+        key = cache_key(spec)
+    except OSError as err:
+        raise FillError(f"filling.file: cannot read {spec.filling.file} ({err.strerror})") from None
+    path = cache_dir / f"fill-{key}.npz"
+    cached = read_cache(path, warn)
+    if cached is not None:
         if progress:
             progress(f"filling: the cached packing {path}")
-        with np.load(path) as data:
-            return dict(data)
+        return cached
     consts = derive(spec)
     geo = Geometry.of(spec)
     n = spec.particles.count
@@ -240,9 +276,7 @@ def fill(spec, cache_dir: Path | None = None, progress=None) -> dict:
     state = {**bed.get_state(), **measure_bed(bed, spec, geo, consts)}
     if progress:
         progress("bed: " + ", ".join(f"{k[4:]} {float(v):.4g}" for k, v in state.items() if k.startswith("bed_")))
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    save_arrays(path, state)
-    if progress:
+    if write_cache(path, state, warn) and progress:
         progress(f"filling: packing cached as {path}")
     return state
 

@@ -2,10 +2,15 @@
 [--set key=value ...]`` — the vibrated-tube run: fill (or reuse the cached packing), vibrate
 the tube for ``vibration.periods`` periods, write NetCDF outputs and checkpoints.
 
-Exit codes: 0 complete, 1 the run failed (status.json says why; outputs are kept),
-2 bad input.
+One process writes a run directory at a time (taichi_dem/lock.py); SIGTERM and SIGINT
+finish the current sample, write a checkpoint and leave the status ``interrupted``.
+
+Exit codes: 0 complete, 1 the run failed or was interrupted (status.json says why; outputs
+are kept), 2 bad input or a run directory it will not touch or cannot continue.
 """
 
+import contextlib
+import errno
 import json
 import math
 import shutil
@@ -35,8 +40,11 @@ def parse(argv):
         ],
         exit_codes=[(0, "the run is complete"),
                     (1, "the run failed or was interrupted (NaN, a particle leaving the domain, contact-slot "
-                        "overflow, a bed that does not settle; status.json says why, the outputs are kept)"),
-                    (2, "bad input: the spec, a --set override, or the run directory (nothing was written)")])
+                        "overflow, a bed that does not settle, a full disk; SIGTERM or SIGINT: the current "
+                        "sample is finished and checkpointed; status.json says why, the outputs are kept)"),
+                    (2, "bad input: the spec, a --set override, or the run directory: held by another "
+                        "process (named), not a run, a complete run, or with no usable checkpoint or a "
+                        "damaged output to continue from (named; the run's outputs are left as they were)")])
     add_spec_arguments(p)
     p.add_argument("--out", type=Path, help="run directory (default runs/<spec name>)")
     p.add_argument("--arch", choices=("cpu", "cuda", "vulkan", "gpu", "auto"),
@@ -49,45 +57,104 @@ def parse(argv):
     p.add_argument("--cache", type=Path, help="filling cache (default $TAICHI_DEM_CACHE or ~/.cache/taichi_dem)")
     p.add_argument("--threads", type=int, help="CPU threads (default: numerics.cpu_threads, else all cores)")
     p.add_argument("-q", "--quiet", action="store_true",
-                   help="no progress bar or progress lines: errors only on stderr (run.log keeps every event)")
+                   help="no progress bar or progress lines: warnings and errors only on stderr (run.log keeps every "
+                        "event)")
     p.add_argument("-v", "--verbose", action="store_true", help="every progress update as a line of its own")
     return p.parse_args(argv)
 
 
-def prepare_dir(run_dir: Path, resume: bool, force: bool, extend: bool = False) -> bool:
-    """Check the run directory; returns True when a resume (or an extension) applies."""
-    from .rundir import CheckpointError, load_checkpoint, read_status
+def _foreign(run_dir: Path) -> bool:
+    """A directory with content that is not a run's."""
+    from .lock import RUN_LOCK
+    from .rundir import STATUS
 
-    status = read_status(run_dir)
+    return run_dir.is_dir() and not (run_dir / STATUS).exists() and any(p.name != RUN_LOCK for p in run_dir.iterdir())
+
+
+def lock_dir(run_dir: Path, force: bool, extend: bool):
+    """Take the run directory's lock before anything is written (exit 2 naming the holder),
+    not yet recorded in it (a refusal leaves the directory as it was); returns the lock and
+    the record of a dead holder it took over (None if none)."""
+    from .lock import RUN_LOCK, DirLock, Locked
+
+    if not (run_dir / RUN_LOCK).exists():  # no lock file is left in a directory that is not a run's
+        if extend and not run_dir.exists():
+            fail(f"--extend: {run_dir} holds no complete run")
+        if _foreign(run_dir) and not force:
+            fail(f"--out {run_dir}: directory exists and does not hold a run; use --force to overwrite")
+    lock = DirLock(run_dir)
+    try:
+        return lock, lock.acquire(claim=False)
+    except Locked as err:
+        fail(f"--out {err}")
+    except OSError as err:
+        fail(f"--out {run_dir}: cannot take the run directory's lock ({err.strerror or err})")
+
+
+def prepare_dir(run_dir: Path, resume: bool, force: bool, extend: bool = False, stale: dict | None = None):
+    """Check the run directory (locked by this process; ``stale``: the record of a dead
+    holder it took over); returns the checkpoint (rundir.Checkpoint) to continue from when a
+    resume or an extension applies, else None."""
+    from .atomic import DamagedFile
+    from .lock import describe
+    from .rundir import clear, read_status
+
+    try:
+        status = read_status(run_dir)
+        state = None if status is None else status["state"]
+    except DamagedFile as err:
+        status, state = {"state": "unknown"}, f"state unknown: {err}"
+    if state == "running":  # this process holds the lock: the one that wrote it is gone
+        state = (f"running when its process, {describe(stale)}, stopped: killed or crashed" if stale
+                 else "running, but no process holds its lock")
     if extend:
         if status is None or status["state"] != "complete":
-            fail(f"--extend: {run_dir} holds no complete run"
-                 + ("" if status is None else f" ({status['state']}; use --resume)"))
-        try:
-            if load_checkpoint(run_dir) is None:
-                fail(f"--extend: {run_dir} has no final checkpoint (written by taichi_dem before 0.2)")
-        except CheckpointError as err:
-            fail(f"--extend: {err}")
-        return True
-    if status is None and run_dir.exists() and any(run_dir.iterdir()) and not force:
+            fail(f"--extend: {run_dir} holds no complete run" + ("" if status is None else f" ({state}; use --resume)"))
+        ckpt = _checkpoint(run_dir, "--extend")
+        if ckpt is None:
+            fail(f"--extend: {run_dir} has no final checkpoint (written by taichi_dem before 0.2)")
+        return ckpt
+    if status is None and _foreign(run_dir) and not force:
         fail(f"--out {run_dir}: directory exists and does not hold a run; use --force to overwrite")
     if status is not None:
         if force:
-            shutil.rmtree(run_dir)
+            clear(run_dir)
         elif status["state"] == "complete":
             fail(f"--out {run_dir}: holds a complete run; use --force to overwrite it")
         elif not resume:
-            fail(f"--out {run_dir}: holds an unfinished run ({status['state']}); use --resume or --force")
+            fail(f"--out {run_dir}: holds an unfinished run ({state}); use --resume or --force")
         else:
-            try:
-                found = load_checkpoint(run_dir) is not None
-            except CheckpointError as err:
-                fail(f"--resume: {err}")
-            if found:
-                return True
-            shutil.rmtree(run_dir)  # no checkpoint yet: nothing to keep
-    run_dir.mkdir(parents=True, exist_ok=True)
-    return False
+            ckpt = _checkpoint(run_dir, "--resume")
+            if ckpt is not None:
+                return ckpt
+            clear(run_dir)  # no checkpoint yet: nothing to keep
+    return None
+
+
+def _checkpoint(run_dir: Path, flag: str):
+    from .rundir import CheckpointError, load_checkpoint
+
+    try:
+        return load_checkpoint(run_dir)
+    except CheckpointError as err:
+        fail(f"{flag}: {err}")
+
+
+def stored_spec(run_dir: Path, flag: str) -> dict:
+    """The spec.json of the run in ``run_dir`` (exit 2 if it cannot be read)."""
+    path = run_dir / "spec.json"
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError) as err:
+        fail(f"{flag}: {path}: cannot read the spec the run started with ({type(err).__name__}: {err}); "
+             f"start the run again with --force")
+
+
+class DiskFull(RuntimeError):
+    """Less free space where the run writes than it keeps in reserve."""
+
+
+RESERVE_MARGIN = 1 << 20  # bytes kept free beyond twice a checkpoint
 
 
 class Schedule:
@@ -112,6 +179,7 @@ def main(argv=None) -> int:
     except SpecError as err:
         fail(f"{args.spec}: {err}")
     from . import backend
+    from .interrupt import Interrupted, Signals
 
     try:
         backend.choose(args.arch or spec.numerics.arch)
@@ -121,88 +189,151 @@ def main(argv=None) -> int:
     extend = args.extend is not None
     if extend and (args.resume or args.force):
         fail("--extend: not with --resume or --force")
-    resuming = prepare_dir(run_dir, args.resume, args.force, extend)
-    if resuming:
-        stored = json.loads((run_dir / "spec.json").read_text())
-        if extend:
-            before = stored["vibration"]["periods"]
-            if not args.extend > before:
-                fail(f"--extend {args.extend:g}: the run in {run_dir} already has {before:g} periods")
-            stored["vibration"]["periods"] = args.extend
-            spec = spec.model_copy(update={"vibration": spec.vibration.model_copy(update={"periods": args.extend})})
-        flag = "--extend" if extend else "--resume"
-        mine = spec.model_dump(mode="json")
-        if stored != mine:
-            changed = sorted(k for k in stored if stored[k] != mine.get(k))
-            fail(f"{flag}: the spec differs from the one the run in {run_dir} started with "
-                 f"(sections: {', '.join(changed)}){'; only vibration.periods may change' if extend else ''}")
-    with stdout_to_stderr():
-        return execute(spec, run_dir, "extend" if extend else "resume" if resuming else "start", args)
+    with Signals() as signals:
+        lock = None
+        try:
+            lock, stale = lock_dir(run_dir, args.force, extend)
+            ckpt = prepare_dir(run_dir, args.resume, args.force, extend, stale)
+            if ckpt is not None:
+                spec = continued_spec(spec, run_dir, args)
+            lock.claim()
+            with stdout_to_stderr():
+                return execute(spec, run_dir, "extend" if extend else "resume" if ckpt else "start", args,
+                               ckpt, stale, signals)
+        except Interrupted as err:
+            fail(f"interrupted by {err.name}", code=1)
+        finally:
+            if lock is not None:
+                lock.release()
 
 
-def execute(spec, run_dir: Path, event: str, args) -> int:
+def continued_spec(spec, run_dir: Path, args):
+    """The spec of a resume (the run's own, exit 2 if it differs) or an extension (the run's,
+    with the new vibration.periods)."""
+    extend = args.extend is not None
+    flag = "--extend" if extend else "--resume"
+    stored = stored_spec(run_dir, flag)
+    if extend:
+        before = stored["vibration"]["periods"]
+        if not args.extend > before:
+            fail(f"--extend {args.extend:g}: the run in {run_dir} already has {before:g} periods")
+        stored["vibration"]["periods"] = args.extend
+        spec = spec.model_copy(update={"vibration": spec.vibration.model_copy(update={"periods": args.extend})})
+    mine = spec.model_dump(mode="json")
+    if stored != mine:
+        changed = sorted(k for k in stored if stored[k] != mine.get(k))
+        fail(f"{flag}: the spec differs from the one the run in {run_dir} started with "
+             f"(sections: {', '.join(changed)}){'; only vibration.periods may change' if extend else ''}")
+    return spec
+
+
+def execute(spec, run_dir: Path, event: str, args, ckpt, stale, signals) -> int:
     """The run in named steps (``VibratedRun``), under the one error policy (``_failure``).
-    ``event``: start, resume or extend (the last two continue from the checkpoint)."""
+    ``event``: start, resume or extend (the last two continue from ``ckpt``, a
+    rundir.Checkpoint); ``stale``: the record of a dead process whose lock was taken over;
+    ``signals``: the interrupt.Signals in force."""
     from . import backend
+    from .atomic import set_aside
+    from .lock import describe
     from .rundir import append_history, versions, write_json, write_status
     from .runlog import NORMAL, QUIET, VERBOSE, RunLog
 
     log = RunLog(run_dir, QUIET if args.quiet else VERBOSE if args.verbose else NORMAL)
-    device = backend.init(args.arch or spec.numerics.arch, args.threads or spec.numerics.cpu_threads)
-    write_json(run_dir / "spec.json", spec.model_dump(mode="json"))
-    code, where = versions(), {"device": device, "device_name": backend.device_name()}
-    if event == "start":
-        write_json(run_dir / "versions.json", {**code, **where})
-    entry = append_history(run_dir, event, code, backend=device, device_name=where["device_name"],
-                           periods=spec.vibration.periods)
-    log.event(f"{event}: {spec.name} on {device} ({backend.device_name()}), {spec.vibration.periods:g} periods, "
-              f"into {run_dir}")
-    write_status(run_dir, "running", device=device, phase="filling")
-    run = None
+    device = args.arch or spec.numerics.arch
     try:
-        run = VibratedRun(spec, run_dir, device, args, log)
+        if stale:
+            log.warn(f"took over the lock of {describe(stale)}: that process is gone (killed or crashed)")
+        for bad in ckpt.skipped if ckpt else ():  # moved aside: the next checkpoint keeps the good one as previous
+            where = set_aside(bad.path) if bad.path.exists() else "not there"
+            log.warn(f"{bad}: {where}; continuing from the previous checkpoint {ckpt.path}")
+        device = backend.init(device, args.threads or spec.numerics.cpu_threads)
+        write_json(run_dir / "spec.json", spec.model_dump(mode="json"))
+        code, where = versions(), {"device": device, "device_name": backend.device_name()}
+        if event == "start":
+            write_json(run_dir / "versions.json", {**code, **where})
+        entry = append_history(run_dir, event, code, backend=device, device_name=where["device_name"],
+                               periods=spec.vibration.periods)
+        log.event(f"{event}: {spec.name} on {device} ({backend.device_name()}), {spec.vibration.periods:g} periods, "
+                  f"into {run_dir}")
+        write_status(run_dir, "running", device=device, phase="filling")
+        run = VibratedRun(spec, run_dir, device, args, log, signals)
         run.prepare()
         if event == "start":
             run.start(args.cache)
         else:
-            run.restore()
+            run.restore(ckpt)
         run.open_files(entry)
         run.sample_loop()
+        run.finish()
     except BaseException as err:  # noqa: BLE001 - every failure is reported by one policy
         return _failure(err, run_dir, device, spec, log)
-    run.finish()
     return 0
 
 
+def _disk_full(err: BaseException, run_dir: Path) -> bool:
+    """The error came of a full disk: ENOSPC or EDQUOT in its chain, or (NetCDF says only
+    "HDF error") less than 1 MiB left where the run writes."""
+    seen = err
+    while seen is not None:
+        if isinstance(seen, OSError) and seen.errno in (errno.ENOSPC, errno.EDQUOT):
+            return True
+        seen = seen.__cause__ or seen.__context__
+    try:
+        return shutil.disk_usage(run_dir).free < 1 << 20
+    except OSError:
+        return False
+
+
 def _failure(err: BaseException, run_dir: Path, device: str, spec, log) -> int:
-    """The error policy: status.json says why, outputs are kept, exit code 1 (a non-Exception
-    other than an interrupt is re-raised)."""
+    """The error policy: one message (stderr and run.log), status.json says why, the outputs
+    are kept; exit code 2 for a damaged file the run cannot continue from, else 1 (a
+    non-Exception other than an interrupt is re-raised). Nothing here raises for a file it
+    cannot write (a full disk): that file is left as it was."""
+    from .atomic import DamagedFile
     from .filling import FillError
     from .geometry import Geometry
+    from .interrupt import Interrupted
     from .neighbors import ContactOverflowError, DomainError
     from .rundir import write_status
 
-    if isinstance(err, DomainError):
+    state, code = "failed", 1
+    if isinstance(err, Interrupted):
+        state = "interrupted"
+        reason = f"interrupted by {err.name}{err.where}; continue with --resume"
+    elif isinstance(err, DamagedFile):
+        reason, code = f"{err}: the run cannot continue from its checkpoint; start it again with --force", 2
+    elif isinstance(err, DomainError):
         geo = Geometry.of(spec)
         reason = (f"{err}. The domain reaches z = {geo.top:.4g} m (silo.bottom + silo.height) and the tube's top "
                   f"z = {geo.tube_z_hi:.4g} m at rest (tube.bottom + tube.length): raise silo.height, and "
                   f"tube.length if the column reached the tube's top")
     elif isinstance(err, (ContactOverflowError, FillError)):
         reason = str(err)
-    elif isinstance(err, KeyboardInterrupt):
-        write_status(run_dir, "failed", device=device, reason="interrupted; continue with --resume")
-        log.error("interrupted; continue with --resume")
-        return 1
+    elif isinstance(err, DiskFull):
+        reason = f"{err}; free some space, then continue with --resume"
+    elif isinstance(err, Exception) and _disk_full(err, run_dir):
+        reason = (f"no space left on the device of {run_dir} ({type(err).__name__}: {err}); free some space, "
+                  f"then continue with --resume (from the last checkpoint; the output file being written when "
+                  f"the disk filled may be damaged)")
     elif isinstance(err, Exception):  # anything else: keep the outputs, say why, keep the traceback
         import traceback
 
-        (run_dir / "traceback.txt").write_text("".join(traceback.format_exception(err)))
-        reason = f"{type(err).__name__}: {err} (traceback in {run_dir / 'traceback.txt'}; continue with --resume)"
+        path = run_dir / "traceback.txt"
+        try:
+            path.write_text("".join(traceback.format_exception(err)))
+            kept = f"traceback in {path}"
+        except OSError as why:
+            kept = f"no traceback: {path} could not be written ({why.strerror or why})"
+        reason = f"{type(err).__name__}: {err} ({kept}; continue with --resume)"
     else:
         raise err
-    write_status(run_dir, "failed", device=device, reason=reason)
-    log.error(f"run failed: {reason}")
-    return 1
+    with contextlib.suppress(OSError):
+        write_status(run_dir, state, device=device, reason=reason)
+    if state == "interrupted":
+        log.alert(reason)
+    else:
+        log.error(f"run failed: {reason}")
+    return code
 
 
 class VibratedRun:
@@ -211,9 +342,12 @@ class VibratedRun:
     truncated to the checkpoint on resume), ``sample_loop`` (steps, samples, profiles,
     snapshots, checkpoints, progress), ``finish``."""
 
-    def __init__(self, spec, run_dir: Path, device: str, args, log):
+    def __init__(self, spec, run_dir: Path, device: str, args, log, signals):
         self.spec, self.run_dir, self.device, self.args, self.log = spec, run_dir, device, args, log
+        self.signals = signals  # interrupt.Signals: a SIGTERM or SIGINT asked for in the sample loop
         self.ckpt = None
+        self.ckpt_bytes = 0  # the size of a checkpoint: the last one written, or the state's arrays
+        self.k_ckpt = 0  # the sample of the last checkpoint written or continued from (0: none yet)
         self.bed = {}
         self.obs = {}
         self.t_start = time.perf_counter()
@@ -253,9 +387,10 @@ class VibratedRun:
         from .filling import fill
         from .system import set_vibration
 
-        start = fill(self.spec, cache, progress=self.log)
+        start = fill(self.spec, cache, progress=self.log, warn=self.log.warn)
         self.bed = {k: float(v) for k, v in start.items() if k.startswith("bed_")}
         start = {**start, "steps": np.int64(0), "last_rebuild": np.int64(0)}
+        self.ckpt_bytes = sum(np.asarray(v).nbytes for v in start.values())
         self.engine.restore(start)
         set_vibration(self.engine, self.spec, self.consts, on=True)
         self.engine.refresh_forces()
@@ -265,33 +400,36 @@ class VibratedRun:
         self.k0 = 0
         self.observer.set_tracers(self.tracers.ids)
 
-    def restore(self) -> None:
-        """Continue from the checkpoint: engine, profile sums, tracers, sample index."""
-        from .rundir import load_checkpoint
+    def restore(self, checkpoint) -> None:
+        """Continue from ``checkpoint`` (rundir.Checkpoint): engine, profile sums, tracers,
+        sample index."""
         from .system import set_vibration
 
-        self.ckpt = ckpt = load_checkpoint(self.run_dir)
+        self.ckpt = ckpt = checkpoint.state
+        self.ckpt_bytes = checkpoint.path.stat().st_size
         set_vibration(self.engine, self.spec, self.consts, on=True)
         self.engine.restore(ckpt)
         self.observer.restore_profile(ckpt)
         if self.fields:
             self.fields.restore(ckpt)
         self.tracers.restore(ckpt)
-        self.k0 = int(ckpt["sample"])
+        self.k0 = self.k_ckpt = int(ckpt["sample"])
         self.obs = {"column_height": float(ckpt.get("column_height", np.nan))}  # the sample before the next
         self.observer.set_tracers(self.tracers.ids)
         self.log.event(f"continuing from the checkpoint at sample {self.k0} "
-                       f"(period {self.k0 / self.sched.samples_per_period:g})")
+                       f"(period {self.k0 / self.sched.samples_per_period:g}, {checkpoint.path.name})")
 
     def open_files(self, entry: dict) -> None:
         """The output files (the four of every run, and those of fields, frames and contacts
         if the spec asks for them): created with their attributes (source, history,
         references) on a start, appended to (history gains a line; records after the
-        checkpoint dropped) on a resume or an extension. ``entry``: this event's line of
-        history.jsonl."""
+        checkpoint dropped) on a resume or an extension, which first checks that each is
+        there, readable and reaches the checkpoint (atomic.DamagedFile if not). ``entry``:
+        this event's line of history.jsonl."""
+        from .atomic import DamagedFile
         from .fields import __doc__ as fields_doc
         from .observables import __doc__ as observables_doc
-        from .rundir import REFERENCES, source_text
+        from .rundir import REFERENCES, check_outputs, source_text
         from .system import wall_outlines
         from .variables import FILES, OPTIONAL
         from .writers import open_outputs
@@ -310,6 +448,15 @@ class VibratedRun:
                  "references": REFERENCES, **self.bed}
         names = [f for f in FILES if f not in OPTIONAL or getattr(spec.output, OPTIONAL[f])]
         grid = self.fields
+        if resumed:
+            k0, ckpt, per = self.k0, self.ckpt, self.sched.samples_per_period
+            kept = {"timeseries": k0 + 1, "tracers": k0 + 1, "profiles": k0 // per, "fields": k0 // per,
+                    "frames": k0 // self.frame_every + 1, "snapshots": int(ckpt["snapshots"]),
+                    "contacts": int(ckpt["snapshots"])}
+            for name, count in check_outputs(self.run_dir, names).items():
+                if count < kept[name]:
+                    raise DamagedFile(self.run_dir / f"{name}.nc", f"{count} records, fewer than the {kept[name]} "
+                                      f"the checkpoint at sample {k0} follows")
         sizes = {"tracer": self.tracers.size, "r2": self.bins, "particle": self.engine.n,
                  **({"r": grid.nr, "z": grid.nz[0], "z_tube": grid.nz[1]} if grid else {})}
         self.files = files = open_outputs(self.run_dir, names, sizes, attrs)
@@ -330,10 +477,6 @@ class VibratedRun:
                 self.frame()
             self.snapshot()
         else:  # drop whatever was written after the checkpoint
-            k0, ckpt, per = self.k0, self.ckpt, self.sched.samples_per_period
-            kept = {"timeseries": k0 + 1, "tracers": k0 + 1, "profiles": k0 // per, "fields": k0 // per,
-                    "frames": k0 // self.frame_every + 1, "snapshots": int(ckpt["snapshots"]),
-                    "contacts": int(ckpt["snapshots"])}
             for name, f in files.items():
                 f.truncate(kept[name])
             for f in files.values():
@@ -378,63 +521,102 @@ class VibratedRun:
                                     **{f"slab_{k}": val for k, val in slab.items()})
 
     def checkpoint(self, k: int) -> None:
-        from .rundir import save_checkpoint
+        from .rundir import CHECKPOINT, save_checkpoint
 
         save_checkpoint(self.run_dir, {**self.engine.get_state(), **self.observer.profile_state(),
                                        **(self.fields.state() if self.fields else {}),
                                        **self.tracers.state(), "sample": np.int64(k),
                                        "column_height": np.float64(self.obs["column_height"]),
                                        "snapshots": np.int64(len(self.files["snapshots"]))})
+        self.ckpt_bytes, self.k_ckpt = (self.run_dir / CHECKPOINT).stat().st_size, k
         self.log.note(f"checkpoint at sample {k} (period {k / self.sched.samples_per_period:g})")
 
+    def sample(self, k: int) -> None:
+        """Step to sample ``k`` and write what falls due there: records, profiles, fields,
+        frames, snapshots, the checkpoint, the status."""
+        from .rundir import write_status
+
+        sched, engine, files, vib = self.sched, self.engine, self.files, self.spec.vibration
+        engine.step(sched.per_sample)
+        tube_lo = self.tube_lo()
+        if self.tracers.choose_due(k, lambda: engine.get_state()["x"], tube_lo, self.obs["column_height"]):
+            self.observer.set_tracers(self.tracers.ids)
+            files["tracers"].write_static(**self.tracers.static())
+        self.obs = self.record(tube_lo)
+        if self.fields:
+            st = engine.state
+            self.fields.sample(st.x, st.v, st.n, tube_lo, self.drive.velocity(engine.time))
+        if self.frames and k % self.frame_every == 0:
+            self.frame()
+        if k % sched.samples_per_period == 0:
+            period = dict(period=k // sched.samples_per_period - 1, period_start=engine.time - 1.0 / vib.frequency)
+            mean_vz, count = self.observer.take_profile()
+            files["profiles"].append(**period, mean_vz=mean_vz, samples=count)
+            if self.fields:
+                grid = self.fields.take()
+                files["fields"].append(**period, **{name + ("" if frame == "lab" else "_tube_frame"): val
+                                                    for frame, values in grid.items()
+                                                    for name, val in values.items()})
+        on_cadence = k % sched.snapshot_every == 0
+        if on_cadence:
+            self.snapshot()
+        if k % sched.checkpoint_every == 0 or k == sched.total:  # the last: for --extend
+            self.checkpoint(k)
+        if k == sched.total and not on_cadence:  # the end's own snapshot, after the checkpoint,
+            self.snapshot()                      # so that an extension drops it
+        if k % sched.samples_per_period == 0:
+            write_status(self.run_dir, "running", device=self.device, phase="vibrating", progress=k / sched.total)
+
+    def check_stop(self, k: int) -> None:
+        """After sample ``k``: stop (``stop``) for a SIGTERM or SIGINT asked for, or for a
+        disk with less free space than twice a checkpoint and 1 MiB: enough for one more
+        sample and a checkpoint, so that no output is left half-written."""
+        from .interrupt import Interrupted
+
+        k_text = f" after sample {k} (period {k / self.sched.samples_per_period:g})"
+        if self.signals.requested:
+            self.stop(k, Interrupted(self.signals.requested, f"{k_text}, checkpoint written"))
+        free, reserve = shutil.disk_usage(self.run_dir).free, 2 * self.ckpt_bytes + RESERVE_MARGIN
+        if free < reserve:
+            self.stop(k, DiskFull(f"the disk of {self.run_dir} is nearly full: {free / 1e6:.1f} MB free, less than "
+                                  f"the {reserve / 1e6:.1f} MB a run keeps in reserve (twice a checkpoint and 1 MiB) "
+                                  f"so that no output is left half-written; stopped{k_text} with a checkpoint"))
+
+    def stop(self, k: int, err: BaseException) -> None:
+        """A checkpoint at sample ``k`` (unless it has one, or is the start), then ``err``."""
+        if k != self.k_ckpt:
+            self.checkpoint(k)
+        raise err
+
     def sample_loop(self) -> None:
+        """The samples from the one after the start (or the checkpoint) to the end, with a
+        progress bar; a SIGTERM or SIGINT or a disk running full stops it after the current
+        sample (``check_stop``)."""
         from tqdm import tqdm
 
         from .rundir import write_status
 
-        sched, engine, files, vib = self.sched, self.engine, self.files, self.spec.vibration
+        sched, engine, vib = self.sched, self.engine, self.spec.vibration
         write_status(self.run_dir, "running", device=self.device, phase="vibrating")
         tty = sys.stderr.isatty()  # in a pipe or a log file: a line every 30 s, not one per sample
         bar = tqdm(total=sched.total, initial=self.k0, unit="sample", disable=self.args.quiet, file=sys.stderr,
                    mininterval=0.1 if tty else 30.0, maxinterval=10.0 if tty else 60.0,
                    bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} samples [{elapsed}<{remaining}] {postfix}")
         t_wall, s_wall = time.perf_counter(), engine.steps
-        for k in range(self.k0 + 1, sched.total + 1):
-            engine.step(sched.per_sample)
-            tube_lo = self.tube_lo()
-            if self.tracers.choose_due(k, lambda: engine.get_state()["x"], tube_lo, self.obs["column_height"]):
-                self.observer.set_tracers(self.tracers.ids)
-                files["tracers"].write_static(**self.tracers.static())
-            self.obs = self.record(tube_lo)
-            if self.fields:
-                st = engine.state
-                self.fields.sample(st.x, st.v, st.n, tube_lo, self.drive.velocity(engine.time))
-            if self.frames and k % self.frame_every == 0:
-                self.frame()
-            if k % sched.samples_per_period == 0:
-                period = dict(period=k // sched.samples_per_period - 1, period_start=engine.time - 1.0 / vib.frequency)
-                mean_vz, count = self.observer.take_profile()
-                files["profiles"].append(**period, mean_vz=mean_vz, samples=count)
-                if self.fields:
-                    grid = self.fields.take()
-                    files["fields"].append(**period, **{name + ("" if frame == "lab" else "_tube_frame"): val
-                                                        for frame, values in grid.items()
-                                                        for name, val in values.items()})
-            on_cadence = k % sched.snapshot_every == 0
-            if on_cadence:
-                self.snapshot()
-            if k % sched.checkpoint_every == 0 or k == sched.total:  # the last: for --extend
-                self.checkpoint(k)
-            if k == sched.total and not on_cadence:  # the end's own snapshot, after the checkpoint,
-                self.snapshot()                      # so that an extension drops it
-
-            if k % sched.samples_per_period == 0:
-                write_status(self.run_dir, "running", device=self.device, phase="vibrating", progress=k / sched.total)
-            rate = (engine.steps - s_wall) / max(time.perf_counter() - t_wall, 1e-9)
-            bar.set_postfix_str(f"period {k / sched.samples_per_period:.2f}/{vib.periods:g}, t = {engine.time:.4f} s, "
-                                f"{rate:.0f} steps/s, rise {self.obs['capillary_rise'] * 1e3:.2f} mm")
-            bar.update(1)
-        bar.close()
+        try:
+            with self.signals.deferred():
+                self.check_stop(self.k0)
+                for k in range(self.k0 + 1, sched.total + 1):
+                    self.sample(k)
+                    rate = (engine.steps - s_wall) / max(time.perf_counter() - t_wall, 1e-9)
+                    bar.set_postfix_str(f"period {k / sched.samples_per_period:.2f}/{vib.periods:g}, "
+                                        f"t = {engine.time:.4f} s, {rate:.0f} steps/s, "
+                                        f"rise {self.obs['capillary_rise'] * 1e3:.2f} mm")
+                    bar.update(1)
+                    if k < sched.total:
+                        self.check_stop(k)
+        finally:
+            bar.close()
 
     def finish(self) -> None:
         """status.json complete, and the summary: where the outputs are, the final

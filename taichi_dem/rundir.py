@@ -1,30 +1,67 @@
-"""The run directory: resolved spec, versions, device, status (no Taichi kernels here)."""
+"""The run directory: resolved spec, versions, device, status, checkpoints (no Taichi kernels
+here). Every file but the append-only logs is written by ``atomic`` (temporary file, fsync,
+rename)."""
 
 import json
-import os
 import platform
+import shutil
 import subprocess
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from . import __version__
+from .atomic import DamagedFile, read_arrays, save_arrays, verify, write_text
+from .lock import RUN_LOCK, holder_alive, read_holder
 
 STATUS = "status.json"
+CHECKPOINT, PREVIOUS = "checkpoint.npz", "checkpoint.prev.npz"  # the newest and the one before
 
 
 def read_status(run_dir: Path) -> dict | None:
+    """status.json, None if there is none; DamagedFile if it cannot be read."""
+    path = run_dir / STATUS
     try:
-        return json.loads((run_dir / STATUS).read_text())
-    except (OSError, json.JSONDecodeError):
+        status = json.loads(path.read_text())
+    except FileNotFoundError:
         return None
+    except (OSError, ValueError) as err:
+        raise DamagedFile(path, f"{type(err).__name__}: {err}") from None
+    if not isinstance(status, dict) or "state" not in status:
+        raise DamagedFile(path, "no state in it")
+    return status
+
+
+def run_state(run_dir: Path) -> str:
+    """The state as a reader should see it: a ``running`` run whose process is gone (its
+    lock record names a dead process, or none) is ``stopped``."""
+    try:
+        status = read_status(run_dir)
+    except DamagedFile as err:
+        return f"unknown ({err})"
+    if status is None:
+        return "none"
+    lock = run_dir / RUN_LOCK
+    if status["state"] == "running" and lock.exists() and holder_alive(read_holder(lock)) is False:
+        return "stopped (its process is gone: killed, crashed or out of disk space; continue with --resume)"
+    return status["state"]
+
+
+def clear(run_dir: Path) -> None:
+    """Remove everything in the run directory but its lock."""
+    for p in run_dir.iterdir():
+        if p.name == RUN_LOCK:
+            continue
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p)
+        else:
+            p.unlink()
 
 
 def write_json(path: Path, data: dict) -> None:
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=str))
-    os.replace(tmp, path)
+    write_text(path, json.dumps(data, indent=2, default=str))
 
 
 def write_status(run_dir: Path, state: str, **extra) -> None:
@@ -92,31 +129,73 @@ def read_history(run_dir: Path) -> list[dict]:
     return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
 
 
-def save_arrays(path: Path, arrays: dict) -> None:
-    """Atomic write of an .npz of arrays (no pickle): a crash leaves the old file or the new."""
-    tmp = path.with_name(path.stem + ".tmp.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
+@dataclass
+class Checkpoint:
+    """A checkpoint to continue from: its arrays, its file, and the newer file passed over
+    (atomic.DamagedFile) if any."""
+
+    state: dict
+    path: Path
+    skipped: list
+
+
+def has_checkpoint(run_dir: Path) -> bool:
+    return (run_dir / CHECKPOINT).exists() or (run_dir / PREVIOUS).exists()
 
 
 def save_checkpoint(run_dir: Path, state: dict) -> None:
-    """The state, with the checkpoint format and the code version that wrote it."""
-    save_arrays(run_dir / "checkpoint.npz", {**state, "checkpoint_format": np.int64(CHECKPOINT_FORMAT),
-                                             "code_version": np.str_(__version__)})
+    """The state, with the checkpoint format and the code version that wrote it, written
+    atomically with its checksum; the checkpoint it replaces becomes the previous one."""
+    save_arrays(run_dir / CHECKPOINT, {**state, "checkpoint_format": np.int64(CHECKPOINT_FORMAT),
+                                       "code_version": np.str_(__version__)}, previous=run_dir / PREVIOUS)
 
 
-def load_checkpoint(run_dir: Path) -> dict | None:
-    """The checkpoint's arrays, or None if there is none; CheckpointError if its format is
-    not this code's."""
-    path = run_dir / "checkpoint.npz"
-    if not path.exists():
-        return None
-    with np.load(path, allow_pickle=False) as data:
-        state = dict(data)
+def load_checkpoint(run_dir: Path) -> Checkpoint | None:
+    """The newest usable checkpoint (the previous one if the newest is damaged or missing),
+    None if there is none; CheckpointError if none is usable or one is of another format."""
+    skipped = []
+    for path in (run_dir / CHECKPOINT, run_dir / PREVIOUS):
+        if not path.exists():
+            if path.name == CHECKPOINT and (run_dir / PREVIOUS).exists():
+                skipped.append(DamagedFile(path, "the file is missing"))
+            continue
+        try:
+            state, stored = read_arrays(path)
+            _check_format(path, state)
+            verify(path, state, stored)
+        except DamagedFile as err:
+            skipped.append(err)
+            continue
+        return Checkpoint(state, path, skipped)
+    if skipped:
+        raise CheckpointError(f"no usable checkpoint: {'; '.join(map(str, skipped))}; start the run again with "
+                              f"--force")
+    return None
+
+
+def _check_format(path: Path, state: dict) -> None:
     fmt = int(state.get("checkpoint_format", 1))
     if fmt != CHECKPOINT_FORMAT:
         made = str(state.get("code_version", "before 0.2"))
         raise CheckpointError(f"{path}: written in checkpoint format {fmt} by taichi_dem {made}; this is "
                               f"taichi_dem {__version__} (format {CHECKPOINT_FORMAT}): it cannot continue "
                               f"that run; start it again with --force")
-    return state
+
+
+def check_outputs(run_dir: Path, names) -> dict:
+    """The record counts of the run's NetCDF files ``names``; DamagedFile for one that is
+    missing or cannot be read."""
+    from .variables import FILES
+    from .writers import netCDF4  # the writers' import sets HDF5's file locking off first
+
+    counts = {}
+    for name in names:
+        path = run_dir / f"{name}.nc"
+        if not path.exists():
+            raise DamagedFile(path, "the file is missing")
+        try:
+            with netCDF4.Dataset(path) as ds:
+                counts[name] = len(ds.dimensions[FILES[name][0]])
+        except (OSError, RuntimeError, KeyError) as err:
+            raise DamagedFile(path, f"not a readable NetCDF file: {err}") from None
+    return counts

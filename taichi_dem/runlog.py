@@ -1,11 +1,13 @@
 """A run's log: every event in ``run.log`` in the run directory (appended across resumes),
 and on stderr what the verbosity asks for.
 
-Verbosity: ``quiet`` (-q) shows errors only; ``normal`` the events and one progress line per
+Verbosity: ``quiet`` (-q) shows warnings and errors only; ``normal`` the events and one progress line per
 phase that rewrites itself on a terminal; ``verbose`` (-v) also every progress update as a
-line of its own. The file gets every event and the last progress update of each phase.
+line of its own. The file gets every event and the last progress update of each phase. A
+line the file cannot take (a full disk) is left out of it without an error.
 """
 
+import contextlib
 import sys
 import time
 from pathlib import Path
@@ -24,7 +26,7 @@ class RunLog:
         self._open_line = False  # a progress line is showing on the terminal
 
     def _write(self, text: str) -> None:
-        with open(self.path, "a") as f:
+        with contextlib.suppress(OSError), open(self.path, "a") as f:
             f.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {text}\n")
 
     def _show(self, text: str) -> None:
@@ -46,10 +48,17 @@ class RunLog:
         if self.verbosity >= VERBOSE:
             self._show(text)
 
-    def error(self, text: str) -> None:
+    def alert(self, text: str) -> None:
+        """In the file, and on stderr whatever the verbosity."""
         self._flush_progress()
-        self._write(f"error: {text}")
-        self._show(f"error: {text}")
+        self._write(text)
+        self._show(text)
+
+    def warn(self, text: str) -> None:
+        self.alert(f"warning: {text}")
+
+    def error(self, text: str) -> None:
+        self.alert(f"error: {text}")
 
     def progress(self, text: str) -> None:
         """A progress update: one line rewritten in place (normal, on a terminal), a line

@@ -6,7 +6,9 @@ one per core, each run on ``--threads`` threads, default 1); with it, the runs g
 scheduler — any Dask cluster, e.g. one made by dask-jobqueue on SLURM or PBS (see README).
 Each run is ``python -m taichi_dem.run`` in a subprocess on a worker, writing to
 ``OUT/<run id>``: a complete run is skipped, an interrupted one (checkpoint present) is
-resumed, a failed one is reported with its reason without stopping the others.
+resumed, a failed one is reported with its reason without stopping the others; one held by
+another process (its run lock, taichi_dem/lock.py) is left alone and reported. A second
+sweep on the same ``OUT`` is refused (exit 2): ``OUT/sweep.lock``.
 ``OUT/sweep.json`` lists every run with its axis values and state.
 """
 
@@ -21,28 +23,45 @@ from .sweep_spec import load_sweep_spec
 
 
 def execute_run(spec_json: str, run_dir: str, threads: int, cache: str | None) -> dict:
-    """Run (or skip, or resume) one run in a subprocess; runs on a Dask worker."""
-    import json as _json
+    """Run (or skip, or resume) one run in a subprocess; runs on a Dask worker. The decision
+    is taken under the run's lock, which the run itself then takes; a run held by another
+    process is left alone ("locked")."""
     import subprocess as _sp
     import sys as _sys
     from pathlib import Path as _Path
 
+    from taichi_dem.atomic import DamagedFile
+    from taichi_dem.lock import DirLock, Locked
+    from taichi_dem.rundir import has_checkpoint, read_status
+
     out = _Path(run_dir)
-    status_file = out / "status.json"
-    status = _json.loads(status_file.read_text()) if status_file.exists() else None
-    if status and status.get("state") == "complete":
-        return {"run_dir": run_dir, "action": "skipped", "state": "complete"}
-    out.parent.mkdir(parents=True, exist_ok=True)
-    spec_file = out.parent / f"{out.name}.spec.json"
-    spec_file.write_text(spec_json)
-    resume = status is not None and (out / "checkpoint.npz").exists()
+    lock = DirLock(out)
+    try:
+        lock.acquire(claim=False)  # a look: the run records itself
+    except Locked as err:
+        return {"run_dir": run_dir, "action": "left alone", "state": "locked", "reason": str(err)}
+    try:
+        try:
+            status = read_status(out)
+        except DamagedFile:
+            status = {"state": "unknown"}
+        if status and status.get("state") == "complete":
+            return {"run_dir": run_dir, "action": "skipped", "state": "complete"}
+        spec_file = out.parent / f"{out.name}.spec.json"
+        spec_file.write_text(spec_json)
+        resume = status is not None and has_checkpoint(out)
+    finally:
+        lock.release()
     cmd = [_sys.executable, "-m", "taichi_dem.run", str(spec_file), "--out", str(out), "--quiet",
            "--threads", str(threads)]
     cmd += ["--resume"] if resume else (["--force"] if status is not None else [])
     if cache:
         cmd += ["--cache", cache]
     res = _sp.run(cmd, capture_output=True, text=True)
-    status = _json.loads(status_file.read_text()) if status_file.exists() else {}
+    try:
+        status = read_status(out) or {}
+    except DamagedFile:
+        status = {}
     reason = status.get("reason") or (res.stderr.strip().splitlines() or ["no output"])[-1]
     return {"run_dir": run_dir, "action": "resumed" if resume else "ran",
             "state": status.get("state", "failed"), "returncode": res.returncode,
@@ -87,13 +106,19 @@ def write_index(out: Path, sweep, runs, results: dict) -> None:
 
 
 def run_progress(out: Path, run_id: str) -> str:
+    from .atomic import DamagedFile
+    from .rundir import read_status, run_state
+
     try:
-        st = json.loads((out / run_id / "status.json").read_text())
-    except (OSError, json.JSONDecodeError):
+        st = read_status(out / run_id)
+    except DamagedFile:
+        st = None
+    if st is None:
         return "queued"
-    if "progress" in st:
-        return f"{st['state']} {100 * st['progress']:.0f}%"
-    return f"{st['state']} ({st.get('phase', '')})"
+    state = run_state(out / run_id)
+    if state == "running" and "progress" in st:
+        return f"{state} {100 * st['progress']:.0f}%"
+    return f"{state} ({st.get('phase', '')})"
 
 
 def main(argv=None) -> int:
@@ -103,11 +128,29 @@ def main(argv=None) -> int:
     except SpecError as err:
         fail(str(err))
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        import dask.distributed  # noqa: F401
     except ImportError:
         fail('sweeps need dask.distributed, an optional dependency: pip install "taichi_dem[sweep]"')
     out = args.out or Path("runs") / "sweeps" / sweep.name
-    out.mkdir(parents=True, exist_ok=True)
+    from .lock import DirLock, Locked
+
+    lock = DirLock(out, "sweep.lock")
+    try:
+        lock.acquire()
+    except Locked as err:
+        fail(f"--out {err}")
+    except OSError as err:
+        fail(f"--out {out}: cannot take the sweep's lock ({err.strerror or err})")
+    try:
+        return run_all(args, sweep, runs, out)
+    finally:
+        lock.release()
+
+
+def run_all(args, sweep, runs, out: Path) -> int:
+    """The runs on the cluster; the index and the progress as they finish."""
+    from dask.distributed import Client, LocalCluster, as_completed
+
     if args.scheduler:
         client = Client(args.scheduler)
     else:
