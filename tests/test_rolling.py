@@ -82,12 +82,13 @@ class RollingProbe:
         self.hist = ti.Vector.field(law.history_width, ti.f64, ())
 
     @ti.kernel
-    def run(self, delta: ti.f64, spin: ti.f64, r: ti.f64, inertia: ti.f64, mu_r: ti.f64, dt: ti.f64):
+    def run(self, delta: ti.f64, spin: ti.f64, r: ti.f64, mass: ti.f64, inertia: ti.f64, mu_r: ti.f64,
+            dt: ti.f64):
         en = ti.Vector([0.0, 0.0, -1.0])
         w = ti.Vector([0.0, spin, 0.0])
         ti.loop_config(serialize=True)
         for k in range(self.steps):
-            _fn, _ft, mr, h = self.law.force(en, delta, ti.Vector([0.0, 0.0, 0.0]), w, r, inertia,
+            _fn, _ft, mr, h = self.law.force(en, delta, ti.Vector([0.0, 0.0, 0.0]), w, r, mass, inertia,
                                              self.hist[None], 0.0, mu_r, dt, 1.0 / dt)
             self.hist[None] = h
             self.torque[k] = mr
@@ -100,7 +101,7 @@ def test_spring_dashpot_torque_grows_as_a_spring_then_holds_at_the_limit():
     delta = 1e-3 * r
     spin = 20.0  # rad/s about y
     probe = RollingProbe(law, 400)
-    probe.run(delta, spin, r, c.inertia, c.mu_r_pw, c.dt)
+    probe.run(delta, spin, r, c.mass, c.inertia, c.mu_r_pw, c.dt)
     m = probe.torque.to_numpy()[:, 1]
     k_n = c.hertz_factor * np.sqrt(r * delta)  # secant Hertz stiffness rho sqrt(delta)
     k_r = c.rolling_stiffness * k_n * (c.mu_r_pw * r) ** 2
@@ -119,7 +120,7 @@ def test_spring_dashpot_damping_acts_below_the_limit_only():
     law.set_constants(c)
     r, delta, spin = c.radius, 1e-3 * c.radius, 20.0
     probe = RollingProbe(law, 400)
-    probe.run(delta, spin, r, c.inertia, c.mu_r_pw, c.dt)
+    probe.run(delta, spin, r, c.mass, c.inertia, c.mu_r_pw, c.dt)
     m = probe.torque.to_numpy()[:, 1]
     k_n = c.hertz_factor * np.sqrt(r * delta)
     k_r = c.rolling_stiffness * k_n * (c.mu_r_pw * r) ** 2

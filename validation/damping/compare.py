@@ -6,8 +6,10 @@ the table and figure of docs/CROSSCHECK.md, "The frictionless control".
         [--fig PNG] [--table MD]
 
 A DIR holding timeseries.nc is ours (samples every T/100), one holding lammps_timeseries.csv
-is LAMMPS's (every T/50). The period means are means over each period's samples; t = 0 is
-the first sample; "gained" is the last period's mean over the t = 0 count.
+or liggghts_timeseries.csv is LAMMPS's or LIGGGHTS's (every T/50; validation/lammps,
+validation/liggghts). The period means are means over each period's samples; t = 0 is
+the first sample; the grains are also counted at t = kT, the drive's phase of t = 0 (the end
+of period k); "gained" is the last value over the t = 0 count.
 """
 
 import argparse
@@ -30,13 +32,13 @@ def read_series(path: Path) -> dict:
             out = {k: np.asarray(ds[k].values, float) for k in ("time", *KEYS)}
         import json  # noqa: PLC0415
         spec = json.loads((path / "spec.json").read_text())
-    elif (path / "lammps_timeseries.csv").is_file():
-        data = np.genfromtxt(path / "lammps_timeseries.csv", delimiter=",", names=True)
+    elif csvs := [p for p in (path / "lammps_timeseries.csv", path / "liggghts_timeseries.csv") if p.is_file()]:
+        data = np.genfromtxt(csvs[0], delimiter=",", names=True)
         out = {k: np.asarray(data[k], float) for k in ("time", *KEYS)}
         import json  # noqa: PLC0415
         spec = json.loads((path / "meta.json").read_text())["spec"]
     else:
-        raise SystemExit(f"{path}: neither timeseries.nc (ours) nor lammps_timeseries.csv (LAMMPS)")
+        raise SystemExit(f"{path}: no timeseries.nc (ours) or lammps_/liggghts_timeseries.csv (LAMMPS, LIGGGHTS)")
     out["T"] = 1.0 / spec["vibration"]["frequency"]
     return out
 
@@ -55,18 +57,30 @@ def period_means(s: dict) -> dict:
     return out
 
 
+def at_period_starts(s: dict) -> list:
+    """Grains in the tube at t = kT, k = 0, 1, ...: the drive's phase of t = 0 (phase-locked)."""
+    t, T = s["time"], s["T"]
+    n = int(math.floor(t[-1] / T + 1e-6))
+    return [float(s["tube_particles"][int(np.argmin(np.abs(t - k * T)))]) for k in range(n + 1)]
+
+
 def table(panels) -> str:
     lines = []
     for title, runs in panels:
         lines += [f"**{title}**", ""]
         n = max(len(period_means(s)["tube_particles"]) for _, s in runs)
-        head = "| run | t = 0 | " + " | ".join(f"{p} T" for p in range(1, n)) + " | gained |"
+        head = "| run | t = 0 | " + " | ".join(f"k = {p}" for p in range(1, n)) + " | gained |"
         lines += [head, "|" + "---|" * (n + 2)]
         for label, s in runs:
             pm = period_means(s)
             g = pm["tube_particles"]
             cells = [f"{g[0]:.0f}"] + [f"{v:.0f}" for v in g[1:]] + [""] * (n - len(g))
-            lines.append(f"| {label}: grains | " + " | ".join(cells) + f" | {100 * (g[-1] / g[0] - 1):+.0f} % |")
+            lines.append(f"| {label}: grains, period mean | " + " | ".join(cells)
+                         + f" | {100 * (g[-1] / g[0] - 1):+.0f} % |")
+            k = at_period_starts(s)
+            cells = [f"{v:.0f}" for v in k] + [""] * (n - len(k))
+            lines.append(f"| {label}: grains at t = kT | " + " | ".join(cells)
+                         + f" | {100 * (k[-1] / k[0] - 1):+.0f} % |")
             for key, name in (("column_height", "H_c"), ("bed_height", "bed")):
                 v = pm[key]
                 cells = [f"{1e3 * x:.1f}" for x in v] + [""] * (n - len(v))
