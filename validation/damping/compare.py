@@ -15,6 +15,8 @@ of period k); "gained" is the last value over the t = 0 count.
 import argparse
 import math
 import os
+import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -38,8 +40,10 @@ def read_series(path: Path) -> dict:
         import json  # noqa: PLC0415
         spec = json.loads((path / "meta.json").read_text())["spec"]
     else:
-        raise SystemExit(f"{path}: no timeseries.nc (ours) or lammps_/liggghts_timeseries.csv (LAMMPS, LIGGGHTS)")
+        raise FileNotFoundError(f"{path}: no timeseries.nc (ours), lammps_ or liggghts_timeseries.csv")
     out["T"] = 1.0 / spec["vibration"]["frequency"]
+    if not out["time"].size or out["time"][-1] < out["T"]:
+        raise ValueError("not one whole period yet")
     return out
 
 
@@ -93,19 +97,24 @@ def figure(panels, path: Path) -> None:
     import matplotlib  # noqa: PLC0415
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
-    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 4.2), sharey=True, squeeze=False)
-    for ax, (title, runs) in zip(axes[0], panels):
+    cols = min(2, len(panels))
+    rows = -(-len(panels) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 4.6 * rows), sharey=True, squeeze=False)
+    for ax in axes.flat[len(panels):]:
+        ax.set_visible(False)
+    for ax, (title, runs) in zip(axes.flat, panels):
         for k, (label, s) in enumerate(runs):
             color = f"C{k}"
             ax.plot(s["time"] / s["T"], s["tube_particles"], color=color, lw=0.7, alpha=0.6)
             g = period_means(s)["tube_particles"]
             ax.plot(np.arange(len(g)) + np.r_[0.0, [-0.5] * (len(g) - 1)], g, "o-", color=color, ms=4,
                     label=label)
-        ax.set_title(title, fontsize=9)
+        ax.set_title("\n".join(textwrap.wrap(title, 70)), fontsize=9)
         ax.set_xlabel("t / T")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")
-    axes[0][0].set_ylabel("grains in the tube (r < r_in, above its end)")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("grains in the tube (r < r_in, above its end)")
     fig.suptitle("Grains in the tube: lines every sample, dots the period means (at t = 0 the first sample)",
                  fontsize=9)
     fig.tight_layout()
@@ -122,7 +131,13 @@ def main(argv=None) -> None:
     panels = []
     for spec in args.panel:
         title, *runs = spec.split(";")
-        panels.append((title, [(r.split("=", 1)[0], read_series(Path(r.split("=", 1)[1]))) for r in runs]))
+        series = []
+        for label, path in (r.split("=", 1) for r in runs):
+            try:
+                series.append((label, read_series(Path(path))))
+            except (OSError, ValueError, KeyError, IndexError) as err:  # not run (yet), or no whole period
+                print(f"left out: {label} ({path}: {err})", file=sys.stderr)
+        panels.append((title, series))
     text = table(panels)
     if args.table:
         args.table.write_text(text)
