@@ -6,6 +6,8 @@ from pathlib import Path
 
 import xarray as xr
 
+from taichi_dem.rundir import run_state  # no Taichi: status and lock files only
+
 
 @dataclass
 class Run:
@@ -56,8 +58,10 @@ def load_run(path) -> Run:
                 profiles=xr.load_dataset(path / "profiles.nc"), snapshots=xr.open_dataset(path / "snapshots.nc"))
     for ds in data.values():  # runs written before the files carried g
         ds.attrs.setdefault("gravity_m_s2", spec["gravity"])
-    return Run(path=path, spec=spec, status=json.loads(status_file.read_text()) if status_file.exists() else {},
-               **data)
+    status = json.loads(status_file.read_text()) if status_file.exists() else {}
+    if status.get("state") == "running":  # its process may be gone (killed, crashed): say so
+        status["state"] = run_state(path)
+    return Run(path=path, spec=spec, status=status, **data)
 
 
 def run_labels(runs) -> list[str]:

@@ -243,3 +243,17 @@ def test_a_sweep_leaves_a_locked_run_alone_and_refuses_a_second_sweep(tmp_path):
     finally:
         lock.release()
     assert res.returncode == 2 and f"in use by PID {os.getpid()}" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_analysis_does_not_report_a_dead_run_as_running(tiny_run, tmp_path):
+    """After a kill -9 status.json still says running; the analysis (load_run, the report's
+    summary) says the run stopped, naming the remedy, and leaves a live run's state alone."""
+    import analysis as an  # noqa: PLC0415
+
+    out = tmp_path / "killed"
+    killed_after_last_checkpoint(tiny_run, out)
+    state = an.load_run(out).status["state"]
+    assert state.startswith("stopped") and "--resume" in state, state
+    assert json.loads((out / "status.json").read_text())["state"] == "running"  # the file untouched
+    (out / "run.lock").write_text(json.dumps({"pid": os.getpid(), "host": os.uname().nodename, "started": "now"}))
+    assert an.load_run(out).status["state"] == "running"  # a live holder: running it is
