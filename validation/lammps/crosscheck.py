@@ -237,13 +237,15 @@ def read_csv_packing(path) -> tuple[np.ndarray, np.ndarray]:
 
 
 def write_data(path: Path, x: np.ndarray, radius: np.ndarray, density: float, box: list,
-               v: np.ndarray | None = None, w: np.ndarray | None = None) -> None:
-    """atom_style sphere data file: 'id type diameter density x y z' (+ Velocities
-    'id vx vy vz wx wy wz' when v is given)."""
-    lines = ["LAMMPS data file: taichi_dem packing (validation/lammps/crosscheck.py)", "",
-             f"{len(x)} atoms", "1 atom types", "",
+               v: np.ndarray | None = None, w: np.ndarray | None = None, n_types: int = 1,
+               title: str = "LAMMPS data file: taichi_dem packing (validation/lammps/crosscheck.py)",
+               atoms: str = "Atoms # sphere") -> None:
+    """atom_style sphere data file: 'id type diameter density x y z', every grain of type 1,
+    ``n_types`` types declared (+ Velocities 'id vx vy vz wx wy wz' when v is given); LIGGGHTS
+    reads it with ``atoms = "Atoms"``."""
+    lines = [title, "", f"{len(x)} atoms", f"{n_types} atom types", "",
              f"{box[0]:.9g} {box[1]:.9g} xlo xhi", f"{box[2]:.9g} {box[3]:.9g} ylo yhi",
-             f"{box[4]:.9g} {box[5]:.9g} zlo zhi", "", "Atoms # sphere", ""]
+             f"{box[4]:.9g} {box[5]:.9g} zlo zhi", "", atoms, ""]
     for i, (p, r) in enumerate(zip(x, radius), start=1):
         lines.append(f"{i} 1 {2.0 * r:.17g} {density:.17g} {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}")
     if v is not None:
@@ -471,14 +473,16 @@ def cmd_write(args) -> Path:
 # ----------------------------------------------------------------------------------------
 
 def run_lammps(workdir: Path, infile: str = "in.crosscheck", log: str = "log.lammps",
-               screen: str = "screen.txt") -> float:
+               screen: str = "screen.txt", binary: str = "lmp") -> float:
+    """Run ``binary`` (lmp, or liggghts: validation/liggghts) on ``infile`` in ``workdir``,
+    serial and at nice 19; its wall time [s]."""
     t0 = _time.time()
     with open(workdir / screen, "w") as fh:
-        res = subprocess.run(["nice", "-n", "19", "lmp", "-in", infile, "-log", log],
+        res = subprocess.run(["nice", "-n", "19", binary, "-in", infile, "-log", log],
                              cwd=workdir, stdout=fh, stderr=subprocess.STDOUT,
                              env={**os.environ, "OMP_NUM_THREADS": "1"})
     if res.returncode:
-        raise SystemExit(f"lmp failed ({res.returncode}); see {workdir / screen}")
+        raise SystemExit(f"{binary} failed ({res.returncode}); see {workdir / screen}")
     return _time.time() - t0
 
 
@@ -614,6 +618,12 @@ def cmd_analyse(args) -> Path:
     if (out / "settled.data").is_file() and not (out / "settled_state.npz").is_file():
         settled_state(out / "settled.data", out / "settled_state.npz")
         print(f"wrote {out / 'settled_state.npz'} (the state LAMMPS settled into)")
+    return dump_series(out, "lammps_timeseries.csv")
+
+
+def dump_series(out: Path, name: str) -> Path:
+    """The observables of every frame of OUT/dump.xyz (its meta.json: spec, dt, step0, frame)
+    as the CSV OUT/name, one row per frame."""
     meta = json.loads((out / "meta.json").read_text())
     spec = meta["spec"]
     drive = Drive(spec["vibration"])
@@ -622,12 +632,12 @@ def cmd_analyse(args) -> Path:
     step0 = meta["step0"]
     rows = [observables(arr, (step - step0) * dt, spec, drive, frame) for step, arr in read_dump(out / "dump.xyz")]
     keys = list(rows[0])
-    path = out / "lammps_timeseries.csv"
+    path = out / name
     with open(path, "w") as fh:
         fh.write(",".join(keys) + "\n")
         for row in rows:
             fh.write(",".join(f"{row[k]:.10g}" for k in keys) + "\n")
-    print(f"wrote {path} ({len(rows)} records)")
+    print(f"wrote {path} ({len(rows)} records, t/T up to {rows[-1]['time'] / drive.T:.3f})")
     return path
 
 

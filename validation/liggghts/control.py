@@ -27,7 +27,6 @@ import json
 import math
 import os
 import re
-import subprocess
 import sys
 import time as _time
 from pathlib import Path
@@ -170,18 +169,10 @@ def write_stl(path: Path, tri: np.ndarray, name: str = "tube") -> None:
 # ----------------------------------------------------------------------------------------
 
 def write_data(path: Path, x, radius, density: float, box: list, v=None, w=None) -> None:
-    """LIGGGHTS atom_style sphere data file ('id type diameter density x y z'), N_TYPES types."""
-    lines = ["LIGGGHTS data file (validation/liggghts/control.py)", "", f"{len(x)} atoms",
-             f"{N_TYPES} atom types", "", f"{box[0]:.9g} {box[1]:.9g} xlo xhi",
-             f"{box[2]:.9g} {box[3]:.9g} ylo yhi", f"{box[4]:.9g} {box[5]:.9g} zlo zhi", "", "Atoms", ""]
-    for i, (p, r) in enumerate(zip(x, radius), start=1):
-        lines.append(f"{i} {T_GRAIN} {2.0 * r:.17g} {density:.17g} {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}")
-    if v is not None:
-        w = np.zeros_like(v) if w is None else w
-        lines += ["", "Velocities", ""]
-        for i, (a, b) in enumerate(zip(v, w), start=1):
-            lines.append(f"{i} {a[0]:.17g} {a[1]:.17g} {a[2]:.17g} {b[0]:.17g} {b[1]:.17g} {b[2]:.17g}")
-    path.write_text("\n".join(lines) + "\n")
+    """LIGGGHTS atom_style sphere data file ('id type diameter density x y z'), N_TYPES types,
+    the grains of type T_GRAIN = 1 (crosscheck.py's writer)."""
+    cc.write_data(path, x, radius, density, box, v, w, n_types=N_TYPES,
+                  title="LIGGGHTS data file (validation/liggghts/control.py)", atoms="Atoms")
 
 
 def materials(spec: dict, restitution: float = E_NOMINAL) -> dict:
@@ -329,14 +320,7 @@ def cmd_write(args) -> Path:
 
 def run_liggghts(workdir: Path, infile: str = "in.control", log: str = "log.liggghts",
                  screen: str = "screen.txt") -> float:
-    t0 = _time.time()
-    with open(workdir / screen, "w") as fh:
-        res = subprocess.run(["nice", "-n", "19", "liggghts", "-in", infile, "-log", log],
-                             cwd=workdir, stdout=fh, stderr=subprocess.STDOUT,
-                             env={**os.environ, "OMP_NUM_THREADS": "1"})
-    if res.returncode:
-        raise SystemExit(f"liggghts failed ({res.returncode}); see {workdir / screen}")
-    return _time.time() - t0
+    return cc.run_lammps(workdir, infile, log, screen, binary="liggghts")
 
 
 def warnings_in(path: Path) -> list:
@@ -361,21 +345,7 @@ def cmd_run(args) -> None:
 
 
 def cmd_analyse(args) -> Path:
-    out = Path(args.out)
-    meta = json.loads((out / "meta.json").read_text())
-    spec = meta["spec"]
-    drive = cc.Drive(spec["vibration"])
-    dt, step0 = meta["dt"], meta["step0"]
-    rows = [cc.observables(arr, (step - step0) * dt, spec, drive, "lab")
-            for step, arr in cc.read_dump(out / "dump.xyz")]
-    keys = list(rows[0])
-    path = out / "liggghts_timeseries.csv"
-    with open(path, "w") as fh:
-        fh.write(",".join(keys) + "\n")
-        for row in rows:
-            fh.write(",".join(f"{row[k]:.10g}" for k in keys) + "\n")
-    print(f"wrote {path} ({len(rows)} records, t/T up to {rows[-1]['time'] / drive.T:.3f})")
-    return path
+    return cc.dump_series(Path(args.out), "liggghts_timeseries.csv")  # meta.json's frame: "lab"
 
 
 def cmd_all(args) -> None:
