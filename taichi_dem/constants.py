@@ -86,7 +86,7 @@ class Constants:
     kt_factor: float         # 4G/(2-nu) [Pa]; k_t = kt_factor * sqrt(R_eff delta)
     damping_normal: float    # A_n [s]
     damping_tangential: float  # A_t = A_n Y/(1-nu^2) [Pa s]
-    damping_restitution: float  # zeta of the constant-restitution dashpot, Eq. 3b [-]
+    damping_restitution: float  # zeta of the constant-restitution dashpot, Eq. 3b [-] (0 under another law)
     t_col: float             # particle-particle collision time at v_ref [s]
     dt: float                # time step [s]
     mu_s_pp: float
@@ -123,7 +123,8 @@ def derive(spec: RunSpec) -> Constants:
         kt_factor=4.0 * g_mod / (2.0 - mat.poisson_ratio),
         damping_normal=a_n,
         damping_tangential=a_n * mat.youngs_modulus / (1.0 - mat.poisson_ratio**2),
-        damping_restitution=restitution_damping(mat.restitution),
+        damping_restitution=restitution_damping(mat.restitution)
+        if spec.contact.damping == "constant_restitution" else 0.0,  # only that law reads it
         t_col=t_col,
         dt=t_col / spec.numerics.dt_fraction,
         mu_s_pp=fr.particle_particle.sliding,

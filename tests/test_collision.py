@@ -64,7 +64,8 @@ def test_constant_restitution_damping_of_liggghts():
     beta = abs(np.log(0.5)) / np.sqrt(np.log(0.5) ** 2 + np.pi**2)
     zeta = 2.0 * np.sqrt(5.0 / 6.0) * beta * np.sqrt(1.5)
     assert theory.exact_restitution(1.0, 1.0, 1.0, 0.0, zeta) == pytest.approx(0.55028, abs=1e-4)
-    assert derive(spec_with("material.restitution=0.55028")).damping_restitution == pytest.approx(zeta, rel=1e-3)
+    spec = spec_with("contact.damping=constant_restitution", "material.restitution=0.55028")
+    assert derive(spec).damping_restitution == pytest.approx(zeta, rel=1e-3)
 
 
 @pytest.mark.parametrize("partner", ["particle", "wall"])
