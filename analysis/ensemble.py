@@ -1,0 +1,195 @@
+"""``python -m analysis.ensemble LABEL=RUN[,RUN...] ...`` — runs grouped into cases (a baseline,
+its controls), each case a set of independent realizations (pours of different seeds, or
+the same bed under different codes): per case and per realization, the window means over
+periods ``--periods FIRST LAST`` of every rise measure of docs/MODEL.md §10.6 (the period
+mean of H_c - H_bed, H_c above the tube's end at rest, the inventory rise of Eq. 29, the
+outside bed's loss of Eq. 30, the rise at the drive's three phases of Eq. 31) and the grains
+in the tube; then across the realizations of a case their mean, standard deviation and
+count (a case of one realization says so: no spread), and each run's cost per period as
+its run.log records it. ``--figure PATH`` draws the per-period inventory rise and rise of
+every case (mean of its realizations, the band their range)."""
+
+import argparse
+import re
+import sys
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .load import load_run
+from .phases import PHASES
+from .rise import period_measures
+
+MEASURES = {"rise [d]": "capillary_rise_mean", "H_c - z_rest [d]": "column_above_rest_mean",
+            "inventory rise [d]": "inventory_rise_mean", "bed loss [d]": "bed_loss_mean",
+            **{f"rise at {p} [d]": ("capillary_rise_phase", p) for p in PHASES}}
+
+_CHECKPOINT = re.compile(r"^(\S+) checkpoint at sample (\d+) \(period (\d+)\)")
+
+
+def per_period(run) -> pd.DataFrame:
+    """One row per whole period: every entry of MEASURES [d] and the period's mean count of
+    grains in the tube."""
+    m, d, T = period_measures(run), run.diameter, run.period
+    rows = {}
+    for label, key in MEASURES.items():
+        da = m[key[0]].sel(phase=key[1]) if isinstance(key, tuple) else m[key]
+        rows[label] = da.values / d
+    t = run.series.time.values
+    k = np.floor(t / T + 1e-9).astype(int)
+    n = run.series.tube_particles.values.astype(float)
+    rows["grains in the tube"] = [n[k == j].mean() for j in range(m.sizes["period_start"])]
+    out = pd.DataFrame(rows)
+    out.insert(0, "period", np.arange(1, len(out) + 1))
+    return out
+
+
+def seconds_per_period(run_dir: Path) -> float:
+    """Median wall time between consecutive checkpoints one period apart in run.log [s]
+    (robust to resumes and to a first period that includes compiling); NaN if fewer than two."""
+    stamps = {}
+    for line in (Path(run_dir) / "run.log").read_text().splitlines():
+        hit = _CHECKPOINT.match(line)
+        if hit:
+            stamps[int(hit.group(3))] = datetime.fromisoformat(hit.group(1))
+    gaps = [(stamps[k] - stamps[k - 1]).total_seconds() for k in stamps if k - 1 in stamps]
+    return float(np.median(gaps)) if gaps else float("nan")
+
+
+def realization_row(run, first: int, last: int) -> dict:
+    """Window means over periods first..last (1-based, inclusive) of one run, with the grains
+    in the tube at t = 0, its cost per period and how far it got."""
+    table = per_period(run)
+    window = table[(table.period >= first) & (table.period <= last)]
+    row = {"run": run.path.name, "periods done": len(table),
+           "grains in the tube at t = 0": int(run.series.tube_particles.values[0])}
+    if len(window) < last - first + 1:
+        row.update({c: float("nan") for c in window.columns if c != "period"})
+    else:
+        row.update(window.drop(columns="period").mean().to_dict())
+    sec = seconds_per_period(run.path)
+    dt = run.series.attrs.get("dt_s", float("nan"))
+    steps = run.period / dt
+    row.update({"wall per period [s]": sec, "steps/s": steps / sec,
+                "particle-steps/s": steps * run.spec["particles"]["count"] / sec})
+    return row
+
+
+def case_summary(rows: pd.DataFrame) -> dict:
+    """Mean, standard deviation (NaN for one realization) and count over the realizations."""
+    values = rows.drop(columns=["run", "periods done"]).apply(pd.to_numeric)
+    done = values.dropna(subset=["rise [d]"])
+    out = {"realizations": len(done)}
+    for c in ["rise [d]", "H_c - z_rest [d]", "inventory rise [d]", "bed loss [d]",
+              *(f"rise at {p} [d]" for p in PHASES), "grains in the tube", "grains in the tube at t = 0"]:
+        x = (values if c == "grains in the tube at t = 0" else done)[c].to_numpy(float)
+        out[c] = (x.mean() if len(x) else float("nan"), x.std(ddof=1) if len(x) > 1 else float("nan"))
+    return out
+
+
+def fmt(mean: float, sd: float, digits: int = 1) -> str:
+    """'m ± s', or 'm (one realization)' where there is no spread."""
+    if not np.isfinite(mean):
+        return "–"
+    return f"{mean:.{digits}f} ± {sd:.{digits}f}" if np.isfinite(sd) else f"{mean:.{digits}f} (one)"
+
+
+def load_cases(specs: list[str]) -> dict[str, list]:
+    """``LABEL=DIR[,DIR...]`` arguments as {label: [Run, ...]}."""
+    cases = {}
+    for item in specs:
+        label, sep, dirs = item.partition("=")
+        if not sep or not dirs:
+            raise SystemExit(f"error: case {item!r}: expected LABEL=RUN_DIR[,RUN_DIR...]")
+        cases[label] = [load_run(Path(p)) for p in dirs.split(",")]
+    return cases
+
+
+def markdown_tables(cases: dict[str, list], first: int, last: int) -> str:
+    """The case table (mean ± sd over realizations) and the per-realization table."""
+    per_run, summary = [], {}
+    for label, runs in cases.items():
+        rows = pd.DataFrame([realization_row(r, first, last) for r in runs])
+        summary[label] = case_summary(rows)
+        rows.insert(0, "case", label)
+        per_run.append(rows)
+    cols = ["realizations", "grains in the tube at t = 0", "grains in the tube", "inventory rise [d]",
+            "bed loss [d]", "rise [d]", *(f"rise at {p} [d]" for p in PHASES), "H_c - z_rest [d]"]
+    lines = [f"Periods {first}–{last}, mean ± standard deviation over realizations ('one': a single realization)\n",
+             "| case | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+    for label, s in summary.items():
+        cells = [str(s["realizations"])] + [fmt(*s[c], digits=0 if c.startswith("grains") else 1) for c in cols[1:]]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    runs = pd.concat(per_run, ignore_index=True)
+    rcols = ["case", "run", "periods done", "grains in the tube at t = 0", "grains in the tube",
+             "inventory rise [d]", "bed loss [d]", "rise [d]", "rise at lowest [d]", "H_c - z_rest [d]",
+             "wall per period [s]", "steps/s", "particle-steps/s"]
+    lines += ["", "Each realization\n", "| " + " | ".join(rcols) + " |", "|" + "---|" * len(rcols)]
+    for row in runs[rcols].itertuples(index=False):
+        cells = []
+        for c, v in zip(rcols, row):
+            if isinstance(v, str):
+                cells.append(v)
+            elif not np.isfinite(v):
+                cells.append("–")
+            elif c in ("steps/s", "particle-steps/s", "grains in the tube", "grains in the tube at t = 0",
+                       "periods done", "wall per period [s]"):
+                cells.append(f"{v:,.0f}")
+            else:
+                cells.append(f"{v:.1f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def fig_cases(cases: dict[str, list]):
+    """Per period: the inventory rise and H_c - H_bed [d] of each case, the line the mean of
+    its realizations, the band their range."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), sharey=True)
+    for k, (label, runs) in enumerate(cases.items()):
+        tables = [per_period(r) for r in runs]
+        n = min(len(t) for t in tables)
+        if n == 0:
+            continue
+        for ax, col in zip(axes, ("inventory rise [d]", "rise [d]")):
+            x = np.stack([t[col].to_numpy()[:n] for t in tables])
+            p = np.arange(1, n + 1)
+            ax.plot(p, x.mean(0), "o-", ms=3, color=f"C{k}", label=f"{label} ({len(runs)})")
+            if len(runs) > 1:
+                ax.fill_between(p, x.min(0), x.max(0), color=f"C{k}", alpha=0.2, lw=0)
+    axes[0].set_title("inventory rise: grains gained by the tube (Eq. 29)")
+    axes[1].set_title("period mean of $H_c - H_{bed}$")
+    axes[0].set_ylabel("rise [d]")
+    for ax in axes:
+        ax.axhline(0, color="0.5", lw=0.8)
+        ax.set_xlabel("period")
+    axes[0].legend(loc="upper left", fontsize=8, title="case (realizations)")
+    fig.tight_layout()
+    return fig
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m analysis.ensemble", description=__doc__.split("\n\n")[0])
+    p.add_argument("cases", nargs="+", help="LABEL=RUN_DIR[,RUN_DIR...]")
+    p.add_argument("--periods", nargs=2, type=int, default=(16, 20), metavar=("FIRST", "LAST"),
+                   help="the window of whole periods, 1-based and inclusive (default 16 20)")
+    p.add_argument("--figure", type=Path, help="write the per-period figure to this file")
+    args = p.parse_args(argv)
+    if args.periods[0] < 1 or args.periods[1] < args.periods[0]:
+        print(f"error: --periods {args.periods[0]} {args.periods[1]}: need 1 <= FIRST <= LAST", file=sys.stderr)
+        return 2
+    cases = load_cases(args.cases)
+    print(markdown_tables(cases, *args.periods))
+    if args.figure:
+        fig_cases(cases).savefig(args.figure, dpi=130)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
