@@ -8,6 +8,7 @@ import sys
 import textwrap
 
 from . import __version__
+from .catalog import resolve
 from .spec import SpecError, load_spec
 
 EXIT_BAD_INPUT = 2
@@ -43,14 +44,17 @@ def make_parser(module: str, command: str, description: str, examples: list[tupl
 
 
 def add_spec_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("spec", help="run spec (JSON, see registry/)")
+    parser.add_argument("spec", help="run spec: a JSON file, or the name of a registry entry "
+                                     "(`taichi-dem registry list`)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a spec field by dotted path, e.g. material.restitution=0.7")
 
 
 def load_or_exit(args, model=None):
-    """Load the spec of ``args``; on a bad spec print one message and exit with code 2."""
+    """Load the spec of ``args`` (a file, or a registry entry's name: catalog.resolve); on a bad
+    spec print one message and exit with code 2."""
     try:
+        args.spec = str(resolve(args.spec))
         return load_spec(args.spec, args.overrides, **({"model": model} if model else {}))
     except SpecError as err:
         fail(str(err))

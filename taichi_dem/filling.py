@@ -211,6 +211,17 @@ def starting_positions(spec, geo: Geometry, n: int, progress=None) -> np.ndarray
     return x  # Engine.set_state wraps periodic axes into the cell
 
 
+def check_inputs(spec) -> None:
+    """Read and check the spec's packing file now (method file), so that a bad one is a
+    FillError naming filling.file before anything is written, not when the bed is made."""
+    if spec.filling.method == "file":
+        try:
+            cache_key(spec)
+        except OSError as err:
+            raise FillError(f"filling.file: cannot read {spec.filling.file} ({err.strerror})") from None
+        starting_positions(spec, Geometry.of(spec), spec.particles.count)
+
+
 def _stderr(text: str) -> None:
     print(f"warning: {text}", file=sys.stderr, flush=True)
 

@@ -54,6 +54,10 @@ def parse(argv):
                    help="continue a complete run (same spec but vibration.periods) to PERIODS periods in all; "
                         "the result equals a run asked for PERIODS from the start")
     p.add_argument("--force", action="store_true", help="overwrite an existing run directory")
+    p.add_argument("--dry-run", action="store_true",
+                   help="check everything (the spec, filling.file) and print what the run will cost: particles, "
+                        "steps, memory, disk per output file, and the wall time at the rate this machine measured "
+                        "on its earlier runs; run nothing, write nothing")
     p.add_argument("--cache", type=Path, help="filling cache (default $TAICHI_DEM_CACHE or ~/.cache/taichi_dem)")
     p.add_argument("--threads", type=int, help="CPU threads (default: numerics.cpu_threads, else all cores)")
     p.add_argument("-q", "--quiet", action="store_true",
@@ -174,10 +178,19 @@ class Schedule:
 def main(argv=None) -> int:
     args = parse(argv)
     spec = load_or_exit(args)
+    from .filling import FillError, check_inputs
+
     try:
         spec.require_system()
-    except SpecError as err:
+        check_inputs(spec)
+    except (SpecError, FillError) as err:
         fail(f"{args.spec}: {err}")
+    if args.dry_run:
+        from .cost import report
+
+        print(report(spec, args.arch or spec.numerics.arch, args.threads or spec.numerics.cpu_threads,
+                     cache_of(args))[0])
+        return 0
     from . import backend
     from .interrupt import Interrupted, Signals
 
@@ -205,6 +218,13 @@ def main(argv=None) -> int:
         finally:
             if lock is not None:
                 lock.release()
+
+
+def cache_of(args) -> Path:
+    """The filling cache of the command line: --cache, else $TAICHI_DEM_CACHE or ~/.cache/taichi_dem."""
+    from .filling import default_cache_dir
+
+    return Path(args.cache or default_cache_dir())
 
 
 def continued_spec(spec, run_dir: Path, args):
@@ -256,10 +276,16 @@ def execute(spec, run_dir: Path, event: str, args, ckpt, stale, signals) -> int:
         log.event(f"{event}: {spec.name} on {device} ({backend.device_name()}), {spec.vibration.periods:g} periods, "
                   f"into {run_dir}")
         write_status(run_dir, "running", device=device, phase="filling")
+        if event == "start":
+            from .cost import long_run_warning
+
+            warning = long_run_warning(spec, device, args.threads or spec.numerics.cpu_threads, cache_of(args))
+            if warning:
+                log.warn(warning)
         run = VibratedRun(spec, run_dir, device, args, log, signals)
         run.prepare()
         if event == "start":
-            run.start(args.cache)
+            run.start(cache_of(args))
         else:
             run.restore(ckpt)
         run.open_files(entry)
@@ -351,6 +377,8 @@ class VibratedRun:
         self.bed = {}
         self.obs = {}
         self.t_start = time.perf_counter()
+        self.pour_seconds = None  # the pour's wall time, if this start poured
+        self.loop_start = None  # (wall clock, engine steps) when the sample loop began
 
     def prepare(self) -> None:
         from .constants import derive
@@ -384,10 +412,13 @@ class VibratedRun:
     def start(self, cache) -> None:
         """Fill (or reuse the cached packing), switch the vibration on, take sample 0's
         observables and choose the first tracers."""
+        from .cost import packing_cached
         from .filling import fill
         from .system import set_vibration
 
+        poured, t0 = not packing_cached(self.spec, cache), time.perf_counter()
         start = fill(self.spec, cache, progress=self.log, warn=self.log.warn)
+        self.pour_seconds = time.perf_counter() - t0 if poured else None
         self.bed = {k: float(v) for k, v in start.items() if k.startswith("bed_")}
         start = {**start, "steps": np.int64(0), "last_rebuild": np.int64(0)}
         self.ckpt_bytes = sum(np.asarray(v).nbytes for v in start.values())
@@ -603,6 +634,7 @@ class VibratedRun:
                    mininterval=0.1 if tty else 30.0, maxinterval=10.0 if tty else 60.0,
                    bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} samples [{elapsed}<{remaining}] {postfix}")
         t_wall, s_wall = time.perf_counter(), engine.steps
+        self.loop_start = (t_wall, s_wall)
         try:
             with self.signals.deferred():
                 self.check_stop(self.k0)
@@ -635,7 +667,22 @@ class VibratedRun:
         self.log.event(f"outputs: {', '.join(sorted(p.name for p in self.run_dir.glob('*.nc')))} and run.log in "
                        f"{self.run_dir}")
         self.log.event(f"next: python -m analysis.report {self.run_dir} --out {self.run_dir / 'report'}")
+        self.record_rate()
         self.log.close()
+
+    def record_rate(self) -> None:
+        """This run's particle-steps/s (and pour) into the cache's rates.json, for the next
+        estimate (cost.py); a cache that cannot be written is only a warning."""
+        from .cost import machine_key, record_rate
+
+        t_wall, s_wall = self.loop_start
+        key = machine_key(self.device, self.args.threads or self.spec.numerics.cpu_threads,
+                          self.spec.numerics.precision)
+        try:
+            record_rate(cache_of(self.args), key, self.engine.n, self.engine.steps - s_wall,
+                        time.perf_counter() - t_wall, self.pour_seconds)
+        except OSError as err:
+            self.log.warn(f"could not record the run's rate in the cache ({err}); estimates will not know it")
 
 
 if __name__ == "__main__":

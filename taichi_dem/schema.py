@@ -9,7 +9,7 @@ from pathlib import Path
 from .cli import make_parser
 from .spec import SCHEMA_KEY, RunSpec
 
-DEFAULT = Path(__file__).resolve().parents[1] / "registry" / "schema.json"
+DEFAULT = Path(__file__).resolve().parent / "registry" / "schema.json"
 
 
 def schema_text() -> str:

@@ -17,6 +17,7 @@ import sys
 import time
 from pathlib import Path
 
+from .catalog import resolve
 from .cli import fail, make_parser
 from .spec import SpecError
 from .sweep_spec import load_sweep_spec
@@ -124,7 +125,7 @@ def run_progress(out: Path, run_id: str) -> str:
 def main(argv=None) -> int:
     args = parse(argv)
     try:
-        sweep, runs = load_sweep_spec(args.sweep)
+        sweep, runs = load_sweep_spec(resolve(args.sweep))
     except SpecError as err:
         fail(str(err))
     try:

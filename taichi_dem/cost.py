@@ -1,0 +1,215 @@
+"""What a run will cost, before it starts (``taichi-dem run SPEC --dry-run``, ``taichi-dem
+registry list``): particles, steps and time step, the memory of the particle state and
+contact slots, the disk of each output file, and the wall time at the rate this machine
+measured on its own earlier runs.
+
+Every complete run appends its measured rates to ``rates.json`` in the filling cache (host,
+backend, threads, precision, particles; vibrating particle-steps per second; pouring seconds
+per particle when it poured). The estimate takes the record of the same host, backend,
+threads and precision whose particle count is nearest (in ratio) to the spec's; with none,
+it says so instead of guessing."""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+from dataclasses import dataclass
+from pathlib import Path
+
+from .constants import derive
+from .variables import OPTIONAL, of_file
+
+RATES = "rates.json"
+DAY = 86400.0
+# bytes per particle of the state a checkpoint holds (engine.get_state): x, v, w, f, t, x_ref
+# (3 float64 each), radius, mass, inertia, the wall history (3 x 3), the order and the count
+_PER_PARTICLE = 6 * 3 * 8 + 3 * 8 + 9 * 8 + 4 + 4
+_PER_SLOT = 4 + 3 * 8  # a contact slot: partner index and its history (3 float64)
+_DTYPE_BYTES = {"f8": 8, "i8": 8, "f4": 4, "i4": 4}
+_CHUNK_MIN, _HEADER = 8192, 16384  # NetCDF-4/HDF5: a variable's first chunk, the file's metadata
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The size of a run as its spec fixes it."""
+
+    particles: int
+    dt: float
+    steps: int
+    samples: int
+    snapshots: int
+    checkpoints: int
+
+    @classmethod
+    def of(cls, spec) -> Plan:
+        out, vib = spec.output, spec.vibration
+        period = 1.0 / vib.frequency
+        dt_max = derive(spec).dt
+        per_sample = max(1, math.ceil(period / dt_max / out.samples_per_period))  # as run.Schedule
+        samples = int(round(vib.periods * out.samples_per_period))
+        snap_every = max(1, int(round(out.snapshot_every_periods * out.samples_per_period)))
+        ckpt_every = max(1, int(round(out.checkpoint_every_periods * out.samples_per_period)))
+        return cls(spec.particles.count, period / (per_sample * out.samples_per_period), per_sample * samples,
+                   samples, samples // snap_every + 1, samples // ckpt_every)
+
+
+def slots_per_particle(arch: str) -> int:
+    """Contact slots per particle of the engine's neighbour list by default: a half list on
+    the CPU, a full one on a GPU (Engine.DEFAULT_CAPACITY)."""
+    from .engine import Engine
+
+    return Engine.DEFAULT_CAPACITY[arch == "cpu"]
+
+
+def memory_bytes(spec, slots: int) -> int:
+    """The particle state and contact slots (the engine's large arrays; the cell grid, the
+    kernels and Python add tens of MB)."""
+    return spec.particles.count * (_PER_PARTICLE + slots * _PER_SLOT)
+
+
+def disk_bytes(spec, plan: Plan, slots: int) -> dict[str, int | None]:
+    """Bytes of each output file at the end of the run, from the variable table (uncompressed
+    records, each variable at least one HDF5 chunk, plus the file's metadata); None for a
+    compressed file whose size depends on the flow. The checkpoint is
+    kept twice (the current one and the previous)."""
+    out = spec.output
+    records = {"timeseries": plan.samples + 1, "tracers": plan.samples + 1,
+               "profiles": int(spec.vibration.periods), "snapshots": plan.snapshots}
+    sizes = {"tracer": out.tracers * len(out.tracer_periods), "particle": spec.particles.count, "r2": 16}
+    result: dict[str, int | None] = {}
+    for file, n in records.items():
+        total = 0
+        for var in of_file(file):
+            fixed = math.prod(sizes.get(dim, 1) for dim in var.dims[1:] if var.dims)
+            rows = n if var.dims and var.dims[0] in ("time", "period", "snapshot") else 1
+            width = fixed if rows > 1 else math.prod(sizes.get(dim, 1) for dim in var.dims)
+            total += max(rows * width * _DTYPE_BYTES[var.dtype], _CHUNK_MIN)
+        result[f"{file}.nc"] = total + _HEADER
+    for file, field in OPTIONAL.items():
+        if getattr(out, field):
+            result[f"{file}.nc"] = None
+    result["checkpoint.npz (x 2)"] = 2 * memory_bytes(spec, slots)
+    return result
+
+
+def machine_key(arch: str, threads: int | None, precision: str) -> dict:
+    return {"host": platform.node(), "arch": arch, "threads": threads or 0, "precision": precision}
+
+
+def read_rates(cache_dir: Path) -> list[dict]:
+    """The rate records of ``cache_dir`` (an unreadable file counts as none: it is only advice)."""
+    try:
+        data = json.loads((Path(cache_dir) / RATES).read_text())
+        return [r for r in data if isinstance(r, dict)] if isinstance(data, list) else []
+    except (OSError, ValueError):
+        return []
+
+
+def record_rate(cache_dir: Path, key: dict, particles: int, steps: int, seconds: float,
+                pour_seconds: float | None) -> None:
+    """Append one complete run's rates to ``rates.json`` (atomically; the last 200 kept)."""
+    if steps <= 0 or seconds <= 0:
+        return
+    from .atomic import write_text
+
+    rec = {**key, "particles": particles, "particle_steps_per_s": particles * steps / seconds}
+    if pour_seconds:
+        rec["pour_s_per_particle"] = pour_seconds / particles
+    records = (read_rates(cache_dir) + [rec])[-200:]
+    Path(cache_dir).mkdir(parents=True, exist_ok=True)
+    write_text(Path(cache_dir) / RATES, json.dumps(records, indent=1) + "\n")
+
+
+def nearest(records: list[dict], key: dict, particles: int, field: str) -> dict | None:
+    """The record of this machine (``key``) with ``field`` whose particle count is nearest."""
+    mine = [r for r in records if all(r.get(k) == v for k, v in key.items()) and field in r]
+    return min(mine, key=lambda r: abs(math.log(r["particles"] / particles)), default=None)
+
+
+@dataclass(frozen=True)
+class Estimate:
+    seconds: float | None  # None: no rate measured on this machine
+    how: str
+
+
+def estimate(spec, plan: Plan, key: dict, cache_dir: Path, poured: bool) -> Estimate:
+    """Wall time of the run: vibrating steps at the nearest record's particle-steps/s, plus
+    the pour at its seconds per particle unless the packing is cached (``poured``)."""
+    records = read_rates(cache_dir)
+    vib = nearest(records, key, plan.particles, "particle_steps_per_s")
+    where = f"{key['arch']}, {key['threads'] or 'all'} threads, {key['precision']} on {key['host']}"
+    if vib is None:
+        return Estimate(None, f"no rate measured yet for {where}: every complete run records its rate in "
+                              f"{Path(cache_dir) / RATES}")
+    seconds = plan.particles * plan.steps / vib["particle_steps_per_s"]
+    how = f"{vib['particle_steps_per_s']:.3g} particle-steps/s measured on {vib['particles']:,} particles ({where})"
+    if poured:
+        how += "; the packing is cached"
+    else:
+        pour = nearest(records, key, plan.particles, "pour_s_per_particle")
+        if pour is None:
+            how += "; the pour not included (no pour measured yet)"
+        else:
+            seconds += pour["pour_s_per_particle"] * plan.particles
+            how += f"; pouring at {pour['pour_s_per_particle'] * 1e3:.3g} ms per particle"
+    return Estimate(seconds, how)
+
+
+def duration(seconds: float | None) -> str:
+    if seconds is None:
+        return "unknown"
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+def size(n: int | None) -> str:
+    if n is None:
+        return "compressed (depends on the flow)"
+    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= scale:
+            return f"{n / scale:.3g} {unit}"
+    return f"{n} B"
+
+
+def packing_cached(spec, cache_dir: Path) -> bool:
+    """Whether the filling cache already holds this spec's packing (no pour to pay)."""
+    from .filling import cache_key
+
+    return (Path(cache_dir) / f"fill-{cache_key(spec)}.npz").exists()
+
+
+def report(spec, arch: str, threads: int | None, cache_dir: Path) -> tuple[str, Estimate]:
+    """The dry run's text: the run's size, memory, disk per file and estimated wall time."""
+    plan = Plan.of(spec)
+    slots = slots_per_particle(arch)
+    est = estimate(spec, plan, machine_key(arch, threads, spec.numerics.precision), cache_dir,
+                   packing_cached(spec, cache_dir))
+    lines = [f"{spec.name}: {plan.particles:,} particles, {spec.vibration.periods:g} periods, "
+             f"{plan.steps:,} steps of {plan.dt:.3g} s ({plan.samples:,} samples, {plan.snapshots} snapshots, "
+             f"{plan.checkpoints} checkpoints)",
+             f"memory: {size(memory_bytes(spec, slots))} of particle state and {slots} contact slots per particle",
+             "disk:"]
+    disk = disk_bytes(spec, plan, slots)
+    lines += [f"  {name:<22} {size(n)}" for name, n in disk.items()]
+    known = sum(n for n in disk.values() if n is not None)
+    lines += [f"  {'in all (known)':<22} {size(known)}",
+              f"estimated wall time: {duration(est.seconds)} ({est.how})"]
+    if est.seconds is not None and est.seconds > DAY:
+        lines.append(f"note: more than a day ({est.seconds / DAY:.1f} days) on this machine")
+    return "\n".join(lines), est
+
+
+def long_run_warning(spec, arch: str, threads: int | None, cache_dir: Path) -> str | None:
+    """A warning for a run this machine would take more than a day over, else None."""
+    plan = Plan.of(spec)
+    est = estimate(spec, plan, machine_key(arch, threads, spec.numerics.precision), cache_dir,
+                   packing_cached(spec, cache_dir))
+    if est.seconds is None or est.seconds <= DAY:
+        return None
+    return (f"this run is estimated at {duration(est.seconds)} ({est.seconds / DAY:.1f} days) on this machine "
+            f"({est.how}); it checkpoints every {spec.output.checkpoint_every_periods:g} periods and continues "
+            "with --resume")
