@@ -1,0 +1,71 @@
+# The documentation site: `mkdocs build --strict` (output in site/). The pages of docs/ as they
+# are; the README (home page), the changelog, the validation READMEs, the spec reference, the
+# registry and the API reference are added at build time by docs/gen_reference.py.
+site_name: taichi_dem
+site_description: Discrete Element Method on Taichi for vibration-induced granular capillarity
+docs_dir: docs
+site_dir: site
+strict: true
+use_directory_urls: false
+exclude_docs: |
+  *.py
+  __pycache__/
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+
+hooks:
+  - docs/gen_reference.py
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: google
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            heading_level: 2
+            members_order: source
+            filters: ["!^_"]
+            show_if_no_docstring: false
+            merge_init_into_class: true
+
+markdown_extensions:
+  - tables
+  - toc:
+      permalink: true
+  - admonition
+  - pymdownx.superfences
+
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+
+nav:
+  - Home: index.md
+  - The model: MODEL.md
+  - Results: RESULTS.md
+  - Cross-check: CROSSCHECK.md
+  - Extending: EXTENDING.md
+  - Reference:
+      - Spec reference: reference/spec.md
+      - Registry: reference/registry.md
+  - API reference:
+      - taichi_dem: api/taichi_dem.md
+      - analysis: api/analysis.md
+  - Validation:
+      - The frictionless control: validation/damping/README.md
+      - LAMMPS cross-check: validation/lammps/README.md
+      - LIGGGHTS controls: validation/liggghts/README.md
+      - Control laws table: figures/control_laws.md
+  - Changelog: changelog.md
