@@ -57,6 +57,10 @@ def start_step(dump_every: int) -> int:
     after a 'run 0' one step earlier that primes the moving regions (lammps_input)."""
     return 1000 * dump_every
 
+# Where the runs are: $TAICHI_DEM_RUNS, default runs/ in the working directory (the checkout's
+# runs/, ignored by git); the defaults of --packing, --out and --taichi are in it (README.md).
+RUNS = Path(os.environ.get("TAICHI_DEM_RUNS", "runs"))
+
 # The deep-bed system of the brief, used while registry/deep/baseline.json does not exist.
 DEEP_DEFAULT = {
     "name": "deep_baseline (built-in default of validation/lammps/crosscheck.py)",
@@ -1114,16 +1118,18 @@ def main(argv=None) -> None:
         p.add_argument("--spec", default=None, help="run spec JSON (default registry/deep/baseline.json, "
                        "else the built-in deep-bed numbers)")
         if packing:
-            p.add_argument("--packing", default="/work/runs/deep_packing.csv",
-                           help="CSV with header x,y,z,radius [m]")
+            p.add_argument("--packing", default=str(RUNS / "deep_packing.csv"),
+                           help="CSV with header x,y,z,radius [m] (default $TAICHI_DEM_RUNS/deep_packing.csv)")
         if out:
-            p.add_argument("--out", default="/work/runs/deep_crosscheck_lammps", help="work directory")
+            p.add_argument("--out", default=str(RUNS / "deep_crosscheck_lammps"),
+                           help="work directory (default $TAICHI_DEM_RUNS/deep_crosscheck_lammps)")
         p.add_argument("--periods", type=float, default=2.0)
         p.add_argument("--dumps-per-period", type=int, default=50)
         p.add_argument("--tube-scale", choices=("inner", "none"), default="inner",
                        help="undo LAMMPS's curvature of the tube's inner face (README.md)")
         p.add_argument("--no-edge", action="store_true", help="leave out the inner-edge wall")
-        p.add_argument("--taichi", default="/work/runs/deep_crosscheck_taichi/timeseries.nc")
+        p.add_argument("--taichi", default=str(RUNS / "deep_crosscheck_taichi" / "timeseries.nc"),
+                       help="our run's time series (default $TAICHI_DEM_RUNS/deep_crosscheck_taichi/timeseries.nc)")
         p.add_argument("--start", choices=("settle", "state", "none"), default="settle",
                        help="settle: settle the CSV packing with the tube at rest first, as taichi_dem "
                             "does with a packing file (default); state: start from a taichi_dem state "

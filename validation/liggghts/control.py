@@ -39,8 +39,13 @@ sys.path.insert(0, str(REPO / "validation" / "lammps"))
 os.environ.setdefault("TI_SKIP_VERSION_CHECK", "1")
 import crosscheck as cc  # noqa: E402  (observables, read_dump, Drive, geometry, constants, vibration_dt)
 
-DEFAULT_SPEC = "/work/runs/specs/A_control.json"
-DEFAULT_STATE = "/work/runs/cache/fill-ed5e6ac6d14ec196.npz"
+# where the runs are: $TAICHI_DEM_RUNS, default runs/ in the working directory (the checkout's
+# runs/, ignored by git). The default spec is the stored spec of validation/damping/README.md's
+# run A control (the deep control, rolling friction off, 8 periods); the default state is that
+# spec's entry in taichi_dem's fill cache ($TAICHI_DEM_CACHE, default ~/.cache/taichi_dem),
+# which the run A baseline poured (README.md, "Commands").
+RUNS = Path(os.environ.get("TAICHI_DEM_RUNS", "runs"))
+DEFAULT_SPEC = str(RUNS / "A_visco_control" / "spec.json")
 # LIGGGHTS's nominal coefficientRestitution whose beta (normal_model_hertz.h, a linear-spring
 # formula on a Hertz contact) gives an actual restitution of 0.5 (docs/MODEL.md §3b)
 E_NOMINAL = 0.4363
@@ -527,6 +532,23 @@ def cmd_drivecheck(args) -> None:
 
 # ----------------------------------------------------------------------------------------
 
+def fill_cache_entry(spec_path: str) -> Path:
+    """The fill-cache file of a spec, as ``python -m taichi_dem.run`` names it (the settled bed it
+    pours once and reuses): ``$TAICHI_DEM_CACHE/fill-<cache_key(spec)>.npz``."""
+    sys.path.insert(0, str(REPO))
+    try:
+        from taichi_dem.experiment.filling import cache_key, default_cache_dir  # noqa: PLC0415
+        from taichi_dem.model.spec import load_spec  # noqa: PLC0415
+    except ImportError:  # the flat layout of taichi_dem before its sub-packages
+        from taichi_dem.filling import cache_key, default_cache_dir  # noqa: PLC0415
+        from taichi_dem.spec import load_spec  # noqa: PLC0415
+    path = default_cache_dir() / f"fill-{cache_key(load_spec(spec_path))}.npz"
+    if not path.is_file():
+        raise SystemExit(f"{path}: no settled bed of {spec_path} in the fill cache; run the spec's baseline "
+                         "first (validation/damping/README.md, run A) or pass --state")
+    return path
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -534,7 +556,8 @@ def main(argv=None) -> None:
         p = sub.add_parser(name)
         p.add_argument("--out", required=True, help="work directory")
         p.add_argument("--spec", default=DEFAULT_SPEC, help="run spec JSON (the deep control)")
-        p.add_argument("--state", default=DEFAULT_STATE, help="taichi_dem state npz (x, v, w, radius)")
+        p.add_argument("--state", default=None, help="taichi_dem state npz (x, v, w, radius); default: the "
+                       "spec's entry in taichi_dem's fill cache ($TAICHI_DEM_CACHE or ~/.cache/taichi_dem)")
         p.add_argument("--periods", type=float, default=None, help="periods (default: the spec's)")
         p.add_argument("--silo-friction", choices=("spec", "on"), default="spec",
                        help="spec: the spec's controls.frictionless_silo; on: silo walls frictional (baseline)")
@@ -543,6 +566,8 @@ def main(argv=None) -> None:
                        help="LIGGGHTS limitForce: on = the normal force is never attractive (our law, README.md)")
         p.add_argument("--steps", type=int, default=200, help="checks: steps of the production input")
     args = ap.parse_args(argv)
+    if args.state is None and args.cmd in ("write", "all"):
+        args.state = str(fill_cache_entry(args.spec))
     {"write": cmd_write, "run": cmd_run, "analyse": cmd_analyse, "all": cmd_all, "checks": cmd_checks,
      "drivecheck": cmd_drivecheck}[args.cmd](args)
 
