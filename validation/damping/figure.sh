@@ -1,7 +1,8 @@
 #!/bin/bash
 # The figure and table of docs/CROSSCHECK.md, "The frictionless control", from the run
-# directories of validation/damping/README.md (R: where they are, default ../runs).
-R=${R:-../runs}
+# directories of validation/damping/README.md (R: where they are, default $TAICHI_DEM_RUNS, else
+# runs/ in the checkout).
+R=${R:-${TAICHI_DEM_RUNS:-runs}}
 cd "$(dirname "$0")/../.." && python validation/damping/compare.py \
  --panel "(a) the code: one law (constant ε in LIGGGHTS and B, viscoelastic in LAMMPS and A), rolling off, one start;ours A (viscoelastic), control=$R/A_visco_control;LAMMPS (viscoelastic), control=$R/L_visco_control;ours B (constant ε), control=$R/B_const_control;LIGGGHTS (constant ε), control=$R/G_liggghts_control;ours A, baseline=$R/A_visco_baseline;LAMMPS, baseline=$R/L_visco_baseline;LIGGGHTS, baseline=$R/G_liggghts_baseline" \
  --panel "(b) the damping law, rolling off, one start;viscoelastic, control=$R/A_visco_control;constant ε, control=$R/B_const_control;viscoelastic, baseline=$R/A_visco_baseline;constant ε, baseline=$R/B_const_baseline" \
