@@ -128,3 +128,23 @@ def test_site_builds_strict(tmp_path):
     assert "particles.diameter" in spec_page
     api = (out / "api" / "analysis.html").read_text()
     assert 'id="analysis.load.load_run"' in api
+
+
+# machine-local paths and work-log wording that a reader of a clean clone cannot use (issue 27, item 5);
+# validation/lammps/taichi_variant.py is left out while it is being replaced
+_LOCAL = re.compile(r"/work/|/root/|/home/\w|runcode|other engineer|last session|\bhelper\b", re.I)
+_LOCAL_EXEMPT = {"validation/lammps/taichi_variant.py"}
+
+
+def test_no_machine_local_paths_in_docs():
+    files = [ROOT / "README.md", ROOT / "CHANGELOG.md", *sorted((ROOT / "docs").rglob("*")),
+             *sorted((ROOT / "validation").rglob("*"))]
+    found = []
+    for path in files:
+        rel = path.relative_to(ROOT).as_posix()
+        if not path.is_file() or rel in _LOCAL_EXEMPT or path.suffix not in {".md", ".py", ".sh", ""}:
+            continue
+        for number, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
+            if _LOCAL.search(line):
+                found.append(f"{rel}:{number}: {line.strip()}")
+    assert not found, "machine-local paths or work-log wording:\n" + "\n".join(found)
