@@ -390,6 +390,44 @@ def linked_outside_files() -> set[str]:
     return found
 
 
+_ITEM = re.compile(r"^( *)([*+-]|\d+[.)])\s")
+
+
+def normalize_lists(markdown: str) -> str:
+    """The pages' lists as Python-Markdown reads them: GitHub nests a list item under one whose
+    text starts 2 or 3 columns in, Python-Markdown only at 4, and GitHub starts a list right after
+    a paragraph line, Python-Markdown only after a blank line. So, inside a list, an indent of n
+    columns becomes 4 ceil(n/3) (2, 3 -> 4; 4, 5, 6 -> 8), a fenced block moving with its fence;
+    and a list that follows a paragraph line gets a blank line before it."""
+    out = []
+    in_list = False
+    previous = ""  # the previous line as written
+    fence = None  # (marker, shift) of an open fenced block
+    for line in markdown.splitlines():
+        stripped = line.lstrip(" ")
+        indent = len(line) - len(stripped)
+        if fence is not None:
+            marker, shift = fence
+            if stripped.startswith(marker):
+                fence = None
+            out.append(" " * shift + line if shift > 0 and line.strip() else line)
+            previous = line
+            continue
+        item = _ITEM.match(line)
+        if not in_list and item and indent <= 3:
+            if previous.strip() and not previous.lstrip().startswith(("#", "|", ">")) and not _ITEM.match(previous):
+                out.append("")
+            in_list = True
+        elif in_list and line.strip() and indent == 0 and not item and not previous.strip():
+            in_list = False
+        new_indent = 4 * -(-indent // 3) if in_list and indent > 0 else indent
+        if stripped.startswith(("```", "~~~")):
+            fence = (stripped[:3], new_indent - indent)
+        out.append(" " * new_indent + stripped if line.strip() else line)
+        previous = line
+    return "\n".join(out) + ("\n" if markdown.endswith("\n") else "")
+
+
 # ---------------------------------------------------------------------------------------------
 # the MkDocs hook
 
@@ -427,7 +465,7 @@ def on_page_markdown(markdown, page, config, files):
     repo_path = _SOURCES.get(site, "docs/" + site if not page.file.generated_by else None)
     if repo_path is None:
         return markdown
-    return rewrite_links(markdown, repo_path)
+    return normalize_lists(rewrite_links(markdown, repo_path))
 
 
 def main(argv: list[str]) -> int:

@@ -148,3 +148,9 @@ def test_no_machine_local_paths_in_docs():
             if _LOCAL.search(line):
                 found.append(f"{rel}:{number}: {line.strip()}")
     assert not found, "machine-local paths or work-log wording:\n" + "\n".join(found)
+
+
+def test_lists_normalized_for_python_markdown():
+    text = "Para:\n* a\n  * nested\n    more\n\n      code in the item\n\nAfter.\n\n  not a list\n"
+    assert gen.normalize_lists(text) == ("Para:\n\n* a\n    * nested\n        more\n\n        code in the item\n\n"
+                                         "After.\n\n  not a list\n")
