@@ -26,12 +26,15 @@ REGISTRY = ROOT / "registry"
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import check_links  # noqa: E402  (docs/check_links.py, beside this file)
 
-# The modules of the API reference: page (api/<page>.md) -> (title, modules). The one place that
-# names modules: after a module moves, change its dotted path here.
+# The modules of the API reference: page (api/<page>.md) -> (title, modules), and the module of
+# the spec's pydantic models that the spec reference names. The one place that names modules:
+# after a module moves, change its dotted path here.
+SPEC_MODULE = "taichi_dem.spec"
 API_MODULES: dict[str, tuple[str, list[str]]] = {
     "taichi_dem": ("taichi_dem: the package and its commands", [
         "taichi_dem",
         "taichi_dem.spec",
+        "taichi_dem.engine",
         "taichi_dem.run",
         "taichi_dem.collide",
         "taichi_dem.sweep",
@@ -173,7 +176,7 @@ def spec_reference(schema: dict) -> str:
         "",
         "Every field of a run spec (the JSON files of `registry/`), generated when the site is built "
         "from `registry/schema.json`, the JSON Schema that `python -m taichi_dem.schema` writes from "
-        "the spec's pydantic models (`taichi_dem.spec`). A field's path is how `--set` names it "
+        "the spec's pydantic models (`" + SPEC_MODULE + "`). A field's path is how `--set` names it "
         "(`--set vibration.periods=2`).",
         "",
         "The **unit** is read from the field's description, where the models state it in brackets "
