@@ -21,8 +21,8 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SCHEMA = ROOT / "registry" / "schema.json"
-REGISTRY = ROOT / "registry"
+REGISTRY = ROOT / "taichi_dem" / "registry"  # registry/ is a link to it
+SCHEMA = REGISTRY / "schema.json"
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import check_links  # noqa: E402  (docs/check_links.py, beside this file)
 

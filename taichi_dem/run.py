@@ -378,7 +378,7 @@ class VibratedRun:
         self.obs = {}
         self.t_start = time.perf_counter()
         self.pour_seconds = None  # the pour's wall time, if this start poured
-        self.loop_start = None  # (wall clock, engine steps) when the sample loop began
+        self.loop_start = None  # (wall clock, engine steps) after the loop's first sample (kernels compiled)
 
     def prepare(self) -> None:
         from .constants import derive
@@ -634,12 +634,13 @@ class VibratedRun:
                    mininterval=0.1 if tty else 30.0, maxinterval=10.0 if tty else 60.0,
                    bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} samples [{elapsed}<{remaining}] {postfix}")
         t_wall, s_wall = time.perf_counter(), engine.steps
-        self.loop_start = (t_wall, s_wall)
         try:
             with self.signals.deferred():
                 self.check_stop(self.k0)
                 for k in range(self.k0 + 1, sched.total + 1):
                     self.sample(k)
+                    if k == self.k0 + 1:  # the rate recorded for estimates: after the kernels compiled
+                        self.loop_start = (time.perf_counter(), engine.steps)
                     rate = (engine.steps - s_wall) / max(time.perf_counter() - t_wall, 1e-9)
                     bar.set_postfix_str(f"period {k / sched.samples_per_period:.2f}/{vib.periods:g}, "
                                         f"t = {engine.time:.4f} s, {rate:.0f} steps/s, "
@@ -675,6 +676,8 @@ class VibratedRun:
         estimate (cost.py); a cache that cannot be written is only a warning."""
         from .cost import machine_key, record_rate
 
+        if self.loop_start is None:
+            return
         t_wall, s_wall = self.loop_start
         key = machine_key(self.device, self.args.threads or self.spec.numerics.cpu_threads,
                           self.spec.numerics.precision)

@@ -64,7 +64,7 @@ def test_bad_override_one_clear_message(args, needle):
 def test_malformed_json_and_missing_file(tmp_path):
     bad = tmp_path / "broken.json"
     bad.write_text('{"particles": {')
-    for spec, needle in ((bad, "malformed JSON"), (tmp_path / "nope.json", "cannot read")):
+    for spec, needle in ((bad, "malformed JSON"), (tmp_path / "nope.json", "no such file")):
         out = run_collide("--partner", "wall", "--vn", "1", spec=spec)
         assert out.returncode == 2 and needle in out.stderr and "Traceback" not in out.stderr
 
