@@ -4,10 +4,11 @@ the same bed under different codes): per case and per realization, the window me
 periods ``--periods FIRST LAST`` of every rise measure of docs/MODEL.md §10.6 (the period
 mean of H_c - H_bed, H_c above the tube's end at rest, the inventory rise of Eq. 29, the
 outside bed's loss of Eq. 30, the rise at the drive's three phases of Eq. 31) and the grains
-in the tube; then across the realizations of a case their mean, standard deviation and
-count (a case of one realization says so: no spread), and each run's cost per period as
+in the tube; then across the realizations of a case their mean, its standard error (the
+standard deviation over the realizations / sqrt(n)) and n (a case of one realization says
+so: no spread), and each run's cost per period as
 its run.log records it. ``--figure PATH`` draws the per-period inventory rise and rise of
-every case (mean of its realizations, the band their range)."""
+every case (mean of its realizations, the band its standard error)."""
 
 import argparse
 import re
@@ -78,14 +79,16 @@ def realization_row(run, first: int, last: int) -> dict:
 
 
 def case_summary(rows: pd.DataFrame) -> dict:
-    """Mean, standard deviation (NaN for one realization) and count over the realizations."""
+    """Mean and standard error of the mean (NaN for one realization) over the realizations,
+    and their count."""
     values = rows.drop(columns=["run", "periods done"]).apply(pd.to_numeric)
     done = values.dropna(subset=["rise [d]"])
     out = {"realizations": len(done)}
     for c in ["rise [d]", "H_c - z_rest [d]", "inventory rise [d]", "bed loss [d]",
               *(f"rise at {p} [d]" for p in PHASES), "grains in the tube", "grains in the tube at t = 0"]:
         x = (values if c == "grains in the tube at t = 0" else done)[c].to_numpy(float)
-        out[c] = (x.mean() if len(x) else float("nan"), x.std(ddof=1) if len(x) > 1 else float("nan"))
+        out[c] = (x.mean() if len(x) else float("nan"),
+                  x.std(ddof=1) / np.sqrt(len(x)) if len(x) > 1 else float("nan"))
     return out
 
 
@@ -117,7 +120,8 @@ def markdown_tables(cases: dict[str, list], first: int, last: int) -> str:
         per_run.append(rows)
     cols = ["realizations", "grains in the tube at t = 0", "grains in the tube", "inventory rise [d]",
             "bed loss [d]", "rise [d]", *(f"rise at {p} [d]" for p in PHASES), "H_c - z_rest [d]"]
-    lines = [f"Periods {first}–{last}, mean ± standard deviation over realizations ('one': a single realization)\n",
+    lines = [f"Periods {first}–{last}: mean over the realizations ± its standard error ('one': a single "
+             "realization, no spread)\n",
              "| case | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
     for label, s in summary.items():
         cells = [str(s["realizations"])] + [fmt(*s[c], digits=0 if c.startswith("grains") else 1) for c in cols[1:]]
@@ -145,7 +149,7 @@ def markdown_tables(cases: dict[str, list], first: int, last: int) -> str:
 
 def fig_cases(cases: dict[str, list]):
     """Per period: the inventory rise and H_c - H_bed [d] of each case, the line the mean of
-    its realizations, the band their range."""
+    its realizations, the band its standard error."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -162,7 +166,8 @@ def fig_cases(cases: dict[str, list]):
             p = np.arange(1, n + 1)
             ax.plot(p, x.mean(0), "o-", ms=3, color=f"C{k}", label=f"{label} ({len(runs)})")
             if len(runs) > 1:
-                ax.fill_between(p, x.min(0), x.max(0), color=f"C{k}", alpha=0.2, lw=0)
+                se = x.std(0, ddof=1) / np.sqrt(len(runs))
+                ax.fill_between(p, x.mean(0) - se, x.mean(0) + se, color=f"C{k}", alpha=0.25, lw=0)
     axes[0].set_title("inventory rise: grains gained by the tube (Eq. 29)")
     axes[1].set_title("period mean of $H_c - H_{bed}$")
     axes[0].set_ylabel("rise [d]")

@@ -64,3 +64,13 @@ def test_ensemble_command(analysis_run, tmp_path):
     bad = subprocess.run([sys.executable, "-m", "analysis.ensemble", "tiny"], cwd=ROOT, capture_output=True,
                          text=True, timeout=120)
     assert bad.returncode != 0 and "LABEL=RUN_DIR" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_spread_is_the_standard_error_across_realizations():
+    cols = ["rise [d]", "H_c - z_rest [d]", "inventory rise [d]", "bed loss [d]", "rise at lowest [d]",
+            "rise at mid_rising [d]", "rise at top [d]", "grains in the tube", "grains in the tube at t = 0"]
+    rows = pd.DataFrame([{"run": "a", "periods done": 20, **dict.fromkeys(cols, 10.0)},
+                         {"run": "b", "periods done": 20, **dict.fromkeys(cols, 14.0)},
+                         {"run": "c", "periods done": 20, **dict.fromkeys(cols, 18.0)}])
+    mean, se = case_summary(rows)["inventory rise [d]"]
+    assert mean == pytest.approx(14.0) and se == pytest.approx(4.0 / np.sqrt(3))  # sd 4 over 3 realizations
