@@ -23,7 +23,7 @@ import xarray as xr  # noqa: E402
 from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter  # noqa: E402
 from matplotlib.collections import EllipseCollection  # noqa: E402
 
-from taichi_dem.cli import make_parser  # noqa: E402
+from taichi_dem.apps.cli import make_parser  # noqa: E402
 
 from .figures import draw_walls  # noqa: E402
 from .load import load_run  # noqa: E402

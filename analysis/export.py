@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from taichi_dem.cli import make_parser
+from taichi_dem.apps.cli import make_parser
 
 from .chains import lateral_period, partner_points
 from .load import load_run

@@ -1,4 +1,4 @@
-"""The coarse-grained flow of fields.nc (taichi_dem/fields.py, docs/MODEL.md §10.3): fields
+"""The coarse-grained flow of fields.nc (taichi_dem/recording/field_grid.py, docs/MODEL.md §10.3): fields
 pooled over a stage's periods with their spread, and the convection figure.
 
 A stage's field pools its periods sample-weighted: the packing fraction is the mean over

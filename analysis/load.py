@@ -6,7 +6,7 @@ from pathlib import Path
 
 import xarray as xr
 
-from taichi_dem.rundir import run_state  # no Taichi: status and lock files only
+from taichi_dem.recording.rundir import run_state  # no Taichi: status and lock files only
 
 
 @dataclass
@@ -41,8 +41,8 @@ class Run:
         path = self.path / "walls.json"
         if path.exists():
             return json.loads(path.read_text())["walls"]
-        from taichi_dem.spec import RunSpec
-        from taichi_dem.system import wall_outlines
+        from taichi_dem.experiment.system import wall_outlines
+        from taichi_dem.model.spec import RunSpec
 
         return wall_outlines(RunSpec.model_validate(self.spec))
 

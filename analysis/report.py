@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from taichi_dem.cli import make_parser
+from taichi_dem.apps.cli import make_parser
 
 from .figures import fig_column_height, fig_comparison, fig_profiles, fig_rise_measures, fig_snapshot, fig_tracers
 from .flow import convection_figures

@@ -99,12 +99,12 @@ def main(argv=None):
     if not shutil.which("liggghts"):
         sys.exit("liggghts not found: apt-get install --no-install-recommends liggghts")
 
-    from taichi_dem import backend
+    from taichi_dem.engine import backend
     backend.init("cpu")
     from throughput import bed_positions, build_bed
 
-    from taichi_dem.constants import derive
-    from taichi_dem.spec import load_spec
+    from taichi_dem.model.constants import derive
+    from taichi_dem.model.spec import load_spec
 
     spec = load_spec(ROOT / "registry" / "paper_baseline.json")
     consts = derive(spec)

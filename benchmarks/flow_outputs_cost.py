@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from taichi_dem import backend
+from taichi_dem.engine import backend
 
 
 def main() -> None:
@@ -25,17 +25,17 @@ def main() -> None:
     p.add_argument("--cache", type=Path, help="filling cache (default $TAICHI_DEM_CACHE or ~/.cache/taichi_dem)")
     args = p.parse_args()
     backend.init("cpu", args.threads)
-    from taichi_dem.constants import derive
-    from taichi_dem.contact_network import ContactNetwork
-    from taichi_dem.drive import Drive
-    from taichi_dem.fields import FieldGrid
-    from taichi_dem.filling import fill
-    from taichi_dem.frames import FrameSlab
-    from taichi_dem.geometry import Geometry
-    from taichi_dem.run import Schedule
-    from taichi_dem.spec import load_spec
-    from taichi_dem.system import build_engine, set_vibration
-    from taichi_dem.writers import open_outputs
+    from taichi_dem.apps.run import Schedule
+    from taichi_dem.experiment.filling import fill
+    from taichi_dem.experiment.system import build_engine, set_vibration
+    from taichi_dem.model.constants import derive
+    from taichi_dem.model.drive import Drive
+    from taichi_dem.model.geometry import Geometry
+    from taichi_dem.model.spec import load_spec
+    from taichi_dem.recording.contact_network import ContactNetwork
+    from taichi_dem.recording.field_grid import FieldGrid
+    from taichi_dem.recording.slab_frames import FrameSlab
+    from taichi_dem.recording.writers import open_outputs
 
     spec = load_spec(args.spec)
     out = spec.output

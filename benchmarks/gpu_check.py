@@ -4,7 +4,7 @@ precisions (numerics.precision float64 and mixed).
 
     python benchmarks/gpu_check.py [--arch gpu|cuda|vulkan] [--precision both] [--steps 2000] [--n 200000]
 
-1. Single impacts through the engine's kernels (taichi_dem.collision) on this backend,
+1. Single impacts through the engine's kernels (taichi_dem.experiment.impact) on this backend,
    compared with the exact collision integral (scipy, no engine): restitution at
    0.01-3 m/s, particle-particle and particle-wall, must agree within 0.5%, as on the CPU.
 2. The paper system (registry/paper_baseline.json, dense bed, tube vibrating):
@@ -28,9 +28,9 @@ def check(spec, args, used, precision):
     """One precision: restitution against the exact integral, then the paper system's throughput."""
     import taichi as ti
 
-    from taichi_dem import theory
-    from taichi_dem.collision import collide
-    from taichi_dem.constants import derive
+    from taichi_dem.experiment.impact import collide
+    from taichi_dem.model import theory
+    from taichi_dem.model.constants import derive
 
     spec = spec.model_copy(update={"numerics": spec.numerics.model_copy(update={"precision": precision})})
     c = derive(spec)
@@ -45,8 +45,8 @@ def check(spec, args, used, precision):
 
     if args.n:
         spec = spec.model_copy(update={"particles": spec.particles.model_copy(update={"count": args.n})})
-    from taichi_dem.observables import Observer
-    from taichi_dem.system import Geometry
+    from taichi_dem.experiment.system import Geometry
+    from taichi_dem.recording.observables import Observer
 
     eng = dense_system(spec, c)
     eng.step(200)
@@ -66,7 +66,7 @@ def check(spec, args, used, precision):
     steps_per_period = 1.0 / spec.vibration.frequency / c.dt
     run_steps = spec.vibration.periods * steps_per_period
     run_s = run_steps / rate + spec.vibration.periods * spec.output.samples_per_period * sample_ms / 1e3
-    from taichi_dem import backend
+    from taichi_dem.engine import backend
 
     return {"backend": used, "device": backend.device_name(), "precision": precision,
             "restitution_worst_rel_error": float(worst), "restitution_ok": bool(worst < 5e-3),
@@ -82,9 +82,9 @@ def main(argv=None):
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--n", type=int)
     args = p.parse_args(argv)
-    from taichi_dem import backend
+    from taichi_dem.engine import backend
     used = backend.init(args.arch)
-    from taichi_dem.spec import load_spec
+    from taichi_dem.model.spec import load_spec
 
     spec = load_spec(ROOT / "registry" / "paper_baseline.json")
     for precision in (("float64", "mixed") if args.precision == "both" else (args.precision,)):

@@ -14,15 +14,15 @@ import json
 import math
 import time
 
-from taichi_dem import backend
+from taichi_dem.engine import backend
 
 
 def dense_system(spec, consts):
     """The spec's system filled with a dense FCC bed (spheres touching), tube vibrating."""
     import numpy as np
 
-    from taichi_dem.packing import fcc_block
-    from taichi_dem.system import Geometry, build_engine
+    from taichi_dem.experiment.packing import fcc_block
+    from taichi_dem.experiment.system import Geometry, build_engine
 
     n = spec.particles.count
     geo = Geometry.of(spec)
@@ -45,8 +45,8 @@ def main(argv=None):
     p.add_argument("--arch", default="cpu")
     args = p.parse_args(argv)
     used = backend.init(args.arch)
-    from taichi_dem.constants import derive
-    from taichi_dem.spec import load_spec
+    from taichi_dem.model.constants import derive
+    from taichi_dem.model.spec import load_spec
 
     spec = load_spec(args.spec)
     c = derive(spec)

@@ -31,7 +31,7 @@ def null_law(spec):
     they are loaded and computed, and none of the law's arithmetic."""
     import taichi as ti
 
-    from taichi_dem.contact_law import ContactLaw
+    from taichi_dem.engine.contact_law import ContactLaw
 
     @ti.data_oriented
     class NullLaw(ContactLaw):
@@ -47,8 +47,8 @@ def build(n, precision, law_share):
     """The bed's engine at ``precision``, with the stand-in law if ``law_share``."""
     from throughput import build_bed
 
-    from taichi_dem.constants import derive
-    from taichi_dem.spec import load_spec
+    from taichi_dem.model.constants import derive
+    from taichi_dem.model.spec import load_spec
 
     spec = load_spec(ROOT / "registry" / "paper_baseline.json", [f"numerics.precision={precision}"])
     return build_bed(n, spec, derive(spec), law=null_law(spec) if law_share else None)
@@ -63,7 +63,7 @@ def main(argv=None):
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--law-share", action="store_true")
     args = p.parse_args(argv)
-    from taichi_dem import backend
+    from taichi_dem.engine import backend
 
     used = backend.init("cpu", args.threads)
     from throughput import kernel_ms

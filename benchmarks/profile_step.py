@@ -22,13 +22,13 @@ def main(argv=None):
     p.add_argument("--repeats", type=int, default=300)
     args = p.parse_args(argv)
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from taichi_dem import backend
+    from taichi_dem.engine import backend
     backend.init("cpu")
 
     from throughput import build_bed, kernel_ms
 
-    from taichi_dem.constants import derive
-    from taichi_dem.spec import load_spec
+    from taichi_dem.model.constants import derive
+    from taichi_dem.model.spec import load_spec
 
     spec = load_spec(ROOT / "registry" / "paper_baseline.json")
     c = derive(spec)

@@ -26,12 +26,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def one(n, steps, bed):
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from taichi_dem import backend
+    from taichi_dem.engine import backend
     backend.init("cpu")
     from throughput import BOX_SIDE_D, build_bed, contacts_per_particle
 
-    from taichi_dem.constants import derive
-    from taichi_dem.spec import load_spec
+    from taichi_dem.model.constants import derive
+    from taichi_dem.model.spec import load_spec
 
     spec = load_spec(ROOT / "registry" / "paper_baseline.json")
     consts = derive(spec)

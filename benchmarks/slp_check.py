@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 def grouped_force_field(group: int):
     import taichi as ti
 
-    from taichi_dem.forces import ForceField
+    from taichi_dem.engine.forces import ForceField
 
     @ti.data_oriented
     class GroupedForceField(ForceField):
@@ -63,13 +63,13 @@ def main(argv=None):
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--precision", default="float64", choices=("float64", "mixed"))
     args = p.parse_args(argv)
-    from taichi_dem import backend
+    from taichi_dem.engine import backend
 
     backend.init("cpu", args.threads)
     from throughput import build_bed
 
-    from taichi_dem.constants import derive
-    from taichi_dem.spec import load_spec
+    from taichi_dem.model.constants import derive
+    from taichi_dem.model.spec import load_spec
 
     spec = load_spec(ROOT / "registry" / "paper_baseline.json", [f"numerics.precision={args.precision}"])
     c = derive(spec)

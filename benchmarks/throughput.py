@@ -25,7 +25,7 @@ BOX_SIDE_D = 47  # box side in diameters, about the paper's silo cross-section
 
 def bed_positions(n, spec, side_d=BOX_SIDE_D):
     """FCC bed of n spheres in a square box ``side_d`` diameters wide."""
-    from taichi_dem.packing import fcc_block
+    from taichi_dem.experiment.packing import fcc_block
 
     d = spec.particles.diameter
     side = side_d * d
@@ -34,8 +34,8 @@ def bed_positions(n, spec, side_d=BOX_SIDE_D):
 
 def build_bed(n, spec, consts, side_d=BOX_SIDE_D, law=None):
     """The FCC bed engine of ``n`` spheres in its box (``law``: a ContactLaw other than the spec's)."""
-    from taichi_dem.engine import Engine
-    from taichi_dem.walls import PlaneWall
+    from taichi_dem.engine.core import Engine
+    from taichi_dem.engine.walls import PlaneWall
 
     d = spec.particles.diameter
     x, side = bed_positions(n, spec, side_d)
@@ -81,10 +81,10 @@ def main(argv=None):
     parser.add_argument("--precision", default="float64", choices=("float64", "mixed"))
     args = parser.parse_args(argv)
 
-    from taichi_dem import backend
+    from taichi_dem.engine import backend
     used = backend.init(args.arch, args.threads)
-    from taichi_dem.constants import derive
-    from taichi_dem.spec import load_spec
+    from taichi_dem.model.constants import derive
+    from taichi_dem.model.spec import load_spec
 
     spec = load_spec(ROOT / "registry" / "paper_baseline.json", [f"numerics.precision={args.precision}"])
     consts = derive(spec)

@@ -8,8 +8,8 @@ import pytest
 
 os.environ.setdefault("TI_SKIP_VERSION_CHECK", "1")
 
-from taichi_dem import backend  # noqa: E402
-from taichi_dem.spec import load_spec  # noqa: E402
+from taichi_dem.engine import backend  # noqa: E402
+from taichi_dem.model.spec import load_spec  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 REGISTRY = ROOT / "registry"

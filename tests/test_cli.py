@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from taichi_dem.spec import SpecError, load_spec
+from taichi_dem.model.spec import SpecError, load_spec
 
 from conftest import PAPER, REGISTRY, ROOT, edited_spec
 

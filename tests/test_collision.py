@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from taichi_dem import theory
-from taichi_dem.collision import collide
-from taichi_dem.constants import derive
+from taichi_dem.experiment.impact import collide
+from taichi_dem.model import theory
+from taichi_dem.model.constants import derive
 
 from conftest import spec_with
 

@@ -2,8 +2,8 @@
 
 import pytest
 
-from taichi_dem import theory
-from taichi_dem.constants import derive, invert_pade, pade_restitution
+from taichi_dem.model import theory
+from taichi_dem.model.constants import derive, invert_pade, pade_restitution
 
 
 def rel(a, b):

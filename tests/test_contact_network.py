@@ -1,15 +1,15 @@
-"""The contact network (taichi_dem/contact_network.py): a settled bed's wall forces carry
+"""The contact network (taichi_dem/recording/contact_network.py): a settled bed's wall forces carry
 its weight, every touching pair is listed once with the law's force, and taking the
 network changes nothing of the run."""
 
 import numpy as np
 import pytest
 
-from taichi_dem.constants import derive
-from taichi_dem.contact_network import ContactNetwork
-from taichi_dem.filling import fill
-from taichi_dem.spec import load_spec
-from taichi_dem.system import build_engine, set_vibration
+from taichi_dem.experiment.filling import fill
+from taichi_dem.experiment.system import build_engine, set_vibration
+from taichi_dem.model.constants import derive
+from taichi_dem.model.spec import load_spec
+from taichi_dem.recording.contact_network import ContactNetwork
 
 from conftest import TINY
 

@@ -1,11 +1,11 @@
-"""The drive's start options give the stated z(t) and v(t) (taichi_dem/drive.py)."""
+"""The drive's start options give the stated z(t) and v(t) (taichi_dem/model/drive.py)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from taichi_dem.drive import Drive
+from taichi_dem.model.drive import Drive
 
 from conftest import spec_with
 
@@ -58,7 +58,7 @@ def test_the_device_moves_the_tube_by_the_hosts_law(start):
     form (walls.wall_motion: the contact kernels); both must give the same motion."""
     import taichi as ti
 
-    from taichi_dem.walls import AnnulusWall, Wall, wall_motion
+    from taichi_dem.engine.walls import AnnulusWall, Wall, wall_motion
 
     d = drive(start)
     times = np.linspace(0.0, 5.0 / F, 101)

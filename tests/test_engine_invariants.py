@@ -4,11 +4,11 @@ and loud failures for overflow, particles leaving the domain and NaN."""
 import numpy as np
 import pytest
 
-from taichi_dem.constants import derive
-from taichi_dem.engine import Engine
-from taichi_dem.neighbors import ContactOverflowError, DomainError
-from taichi_dem.packing import fcc_block
-from taichi_dem.walls import PlaneWall
+from taichi_dem.engine.core import Engine
+from taichi_dem.engine.neighbors import ContactOverflowError, DomainError
+from taichi_dem.engine.walls import PlaneWall
+from taichi_dem.experiment.packing import fcc_block
+from taichi_dem.model.constants import derive
 
 from conftest import spec_with
 
@@ -129,6 +129,6 @@ def test_a_wall_is_replaced_only_by_one_of_its_kind():
     eng = Engine(c, 1, (lo, hi), [PlaneWall((0, 0, -0.01), (0, 0, 1), c.mu_s_pw, c.mu_r_pw)],
                  skin=0.2 * c.radius, capacity=4)
     eng.set_wall(0, PlaneWall((0, 0, -0.009), (0, 0, 1), c.mu_s_pw, c.mu_r_pw))
-    from taichi_dem.walls import CylinderWall
+    from taichi_dem.engine.walls import CylinderWall
     with pytest.raises(ValueError, match="wall 0"):
         eng.set_wall(0, CylinderWall((0.0, 0.0), 0.009, c.mu_s_pw, c.mu_r_pw))

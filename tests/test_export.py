@@ -104,7 +104,7 @@ def test_exported_floor_forces_carry_a_resting_beds_weight(tmp_path, cache_dir):
     """A bed at rest (no drive, control a's frictionless silo, the session's packing): in the
     exported force chains, the lines to the floor carry the bed's weight but what the tube's
     frictional wall holds (measured: 0.98 of it), within 3 %."""
-    from taichi_dem.spec import load_spec
+    from taichi_dem.model.spec import load_spec
 
     from conftest import TINY, run_cli
 

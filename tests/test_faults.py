@@ -15,11 +15,11 @@ import pytest
 import xarray as xr
 from test_run import read_all
 
-from taichi_dem.atomic import load_arrays
-from taichi_dem.filling import cache_key
-from taichi_dem.lock import DirLock, Locked, holder_alive, read_holder
-from taichi_dem.rundir import read_history
-from taichi_dem.spec import load_spec
+from taichi_dem.experiment.filling import cache_key
+from taichi_dem.model.spec import load_spec
+from taichi_dem.recording.atomic import load_arrays
+from taichi_dem.recording.lock import DirLock, Locked, holder_alive, read_holder
+from taichi_dem.recording.rundir import read_history
 
 from conftest import PERIODS, ROOT, TINY, run_cli
 
@@ -82,7 +82,7 @@ def test_a_second_process_is_refused_and_the_first_completes(tiny_run, tmp_path)
 
 
 def test_the_lock_names_a_live_holder_and_takes_over_a_dead_ones(tmp_path):
-    holder = subprocess.Popen([sys.executable, "-c", "import sys, time; from taichi_dem.lock import DirLock; "
+    holder = subprocess.Popen([sys.executable, "-c", "import sys, time; from taichi_dem.recording.lock import DirLock; "
                                f"DirLock({str(tmp_path)!r}).acquire(); print('held', flush=True); time.sleep(60)"],
                               stdout=subprocess.PIPE, text=True, cwd=ROOT)
     try:
@@ -222,7 +222,7 @@ def test_sigterm_checkpoints_and_resume_equals_uninterrupted(tiny_run, tmp_path)
 
 def test_a_sweep_leaves_a_locked_run_alone_and_refuses_a_second_sweep(tmp_path):
     pytest.importorskip("dask.distributed")
-    from taichi_dem.sweep import execute_run
+    from taichi_dem.apps.sweep import execute_run
 
     run_dir = tmp_path / "sweep" / "run-a"
     lock = DirLock(run_dir)

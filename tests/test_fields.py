@@ -1,4 +1,4 @@
-"""The coarse-grained fields (taichi_dem/fields.py) on synthetic states with known answers:
+"""The coarse-grained fields (taichi_dem/recording/field_grid.py) on synthetic states with known answers:
 a uniform lattice gives its packing fraction, a solid-body rotation and a uniform lift give
 their velocity fields, and the temperature is the within-cell variance; the tube frame
 shifts heights and velocities by the tube's; the device's sums equal an exact fixed-point
@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import taichi as ti
 
-from taichi_dem.fields import QUANTUM, FieldGrid
-from taichi_dem.geometry import Geometry
-from taichi_dem.spec import load_spec
+from taichi_dem.model.geometry import Geometry
+from taichi_dem.model.spec import load_spec
+from taichi_dem.recording.field_grid import QUANTUM, FieldGrid
 
 from conftest import REGISTRY
 

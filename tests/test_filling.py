@@ -4,8 +4,8 @@ are those of poured frictional spheres and can fail: the lattice fill fails them
 import numpy as np
 import pytest
 
-from taichi_dem.filling import fill, insertion
-from taichi_dem.geometry import Geometry
+from taichi_dem.experiment.filling import fill, insertion
+from taichi_dem.model.geometry import Geometry
 
 from conftest import REGISTRY, load_spec
 
@@ -71,7 +71,7 @@ def test_levelled_surfaces_inside_and_outside_agree(beds):
 def test_a_packing_file_starts_the_bed(tmp_path, cache_dir):
     """A settled packing written to CSV and to a LAMMPS data file and read back by
     filling.method = file gives the same bed, within the brief settling's creep."""
-    from taichi_dem.packing_files import write_csv, write_lammps_data
+    from taichi_dem.experiment.packing_files import write_csv, write_lammps_data
 
     from conftest import TINY
 
@@ -90,8 +90,8 @@ def test_a_packing_file_starts_the_bed(tmp_path, cache_dir):
 
 
 def test_a_bad_packing_file_is_refused_naming_the_field(tmp_path, cache_dir):
-    from taichi_dem.filling import FillError
-    from taichi_dem.packing_files import write_csv
+    from taichi_dem.experiment.filling import FillError
+    from taichi_dem.experiment.packing_files import write_csv
 
     from conftest import TINY
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from taichi_dem.spec import load_spec
+from taichi_dem.model.spec import load_spec
 
 from conftest import TINY, run_cli
 

@@ -6,9 +6,9 @@ import numpy as np
 import taichi as ti
 from test_engine_invariants import N, box_walls, dense_cluster
 
-from taichi_dem.constants import derive
-from taichi_dem.engine import Engine
-from taichi_dem.neighbors import NeighborList
+from taichi_dem.engine.core import Engine
+from taichi_dem.engine.neighbors import NeighborList
+from taichi_dem.model.constants import derive
 
 from conftest import spec_with
 
@@ -53,7 +53,7 @@ def test_history_moves_with_the_pair_when_its_owner_changes():
     """Two touching spheres in one slab: the lower id owns the pair. Move that sphere into
     the next slab: its partner now owns the pair, and must hold the same ξ."""
     r = 0.5e-3
-    from taichi_dem.domain import Domain
+    from taichi_dem.engine.domain import Domain
     dom = Domain((0.0, 0.0, 0.0), (40 * r, 4 * r, 4 * r))
     nl = NeighborList(2, 4, dom, cell_size=2.2 * r, skin=0.2 * r, half=True)
     assert nl.axes[2] == 0  # slabs along x, the longest axis

@@ -6,11 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from taichi_dem.constants import derive
-from taichi_dem.observables import Observer
-from taichi_dem.packing import fcc_block
-from taichi_dem.spec import load_spec
-from taichi_dem.system import Geometry, build_engine
+from taichi_dem.experiment.packing import fcc_block
+from taichi_dem.experiment.system import Geometry, build_engine
+from taichi_dem.model.constants import derive
+from taichi_dem.model.spec import load_spec
+from taichi_dem.recording.observables import Observer
 
 from conftest import REGISTRY
 
@@ -107,8 +107,8 @@ def test_column_height_is_finite_when_the_column_sinks_below_the_tube(system):
 
 
 def test_tracer_set_chosen_later_spans_the_column_at_that_time(system):
-    from taichi_dem.observables import TracerSets
-    from taichi_dem.run import Schedule
+    from taichi_dem.apps.run import Schedule
+    from taichi_dem.recording.observables import TracerSets
 
     spec, c, geo, eng = system
     output = spec.output.model_copy(update={"tracer_periods": [0.0, 2.0], "tracers": 4})

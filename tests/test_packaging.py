@@ -10,11 +10,11 @@ import sys
 import pytest
 
 import taichi_dem
-from taichi_dem import main as dispatcher
-from taichi_dem.filling import cache_key
-from taichi_dem.schema import schema_text
-from taichi_dem.spec import SCHEMA_KEY, RunSpec, SpecError, load_spec, validate_spec
-from taichi_dem.sweep_spec import run_id
+from taichi_dem.apps import main as dispatcher
+from taichi_dem.apps.schema import schema_text
+from taichi_dem.apps.sweep_spec import run_id
+from taichi_dem.experiment.filling import cache_key
+from taichi_dem.model.spec import SCHEMA_KEY, RunSpec, SpecError, load_spec, validate_spec
 
 from conftest import REGISTRY, ROOT
 
@@ -66,7 +66,7 @@ def test_core_dependencies_and_extras():
     assert any(d.startswith("dask[distributed]") for d in extras["sweep"])
     for need in ("pytest", "jsonschema", "ruff", "nbclient", "ipykernel", "dask[distributed]"):
         assert any(d.startswith(need) for d in extras["test"]), need
-    assert project["scripts"]["taichi-dem"] == "taichi_dem.main:main"
+    assert project["scripts"]["taichi-dem"] == "taichi_dem.apps.main:main"
 
 
 def test_readme_set_up_commands_are_what_ci_runs():
@@ -201,7 +201,7 @@ def test_schema_key_is_hash_neutral(tmp_path):
 # --- the sweep extra -------------------------------------------------------------------------
 
 def test_sweep_without_dask_names_the_extra(tmp_path, monkeypatch, capsys):
-    from taichi_dem import sweep
+    from taichi_dem.apps import sweep
 
     monkeypatch.setitem(sys.modules, "dask.distributed", None)  # import fails as if not installed
     with pytest.raises(SystemExit) as exit_:

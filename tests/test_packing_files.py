@@ -1,4 +1,4 @@
-"""Packing files (taichi_dem.packing_files): round trips, parsing of foreign files, errors, and
+"""Packing files (taichi_dem.experiment.packing_files): round trips, parsing of foreign files, errors, and
 the check of a packing against the silo-tube geometry."""
 
 from dataclasses import replace
@@ -7,8 +7,14 @@ import netCDF4
 import numpy as np
 import pytest
 
-from taichi_dem.geometry import Geometry
-from taichi_dem.packing_files import PackingError, read_packing, validate_packing, write_csv, write_lammps_data
+from taichi_dem.experiment.packing_files import (
+    PackingError,
+    read_packing,
+    validate_packing,
+    write_csv,
+    write_lammps_data,
+)
+from taichi_dem.model.geometry import Geometry
 
 D = 0.001  # particle diameter [m]
 GEO = Geometry(silo_radius=0.01, half_width=0.5 * np.sqrt(np.pi / 4) * 0.02, tube_r_in=0.004, tube_r_out=0.0046,

@@ -1,15 +1,15 @@
 """numerics.precision = mixed: velocities, forces, torques and contact history in float32 and
 the contact law computed in float32; positions, contact geometry and integration in float64
-(taichi_dem/types.py, docs/MODEL.md §4). The physics must not change."""
+(taichi_dem/engine/types.py, docs/MODEL.md §4). The physics must not change."""
 
 import numpy as np
 import pytest
 
-from taichi_dem import theory
-from taichi_dem.collision import collide
-from taichi_dem.constants import derive
-from taichi_dem.engine import Engine
-from taichi_dem.walls import PlaneWall
+from taichi_dem.engine.core import Engine
+from taichi_dem.engine.walls import PlaneWall
+from taichi_dem.experiment.impact import collide
+from taichi_dem.model import theory
+from taichi_dem.model.constants import derive
 
 from conftest import spec_with
 

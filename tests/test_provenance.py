@@ -1,5 +1,5 @@
 """Provenance of a run: append-only history, file attributes, checkpoint format, packing
-cache key, the run log and its summary, and extending a complete run (taichi_dem/run.py)."""
+cache key, the run log and its summary, and extending a complete run (taichi_dem/apps/run.py)."""
 
 import json
 import shutil
@@ -8,9 +8,9 @@ import netCDF4
 import numpy as np
 from test_run import read_all
 
-from taichi_dem import filling
-from taichi_dem.rundir import CHECKPOINT_FORMAT, read_history
-from taichi_dem.spec import load_spec
+from taichi_dem.experiment import filling
+from taichi_dem.model.spec import load_spec
+from taichi_dem.recording.rundir import CHECKPOINT_FORMAT, read_history
 
 from conftest import PERIODS, TINY, run_cli
 

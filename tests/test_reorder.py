@@ -4,8 +4,8 @@ import numpy as np
 from test_engine_invariants import N, box_walls, dense_cluster
 from test_half_list import pair_history
 
-from taichi_dem.constants import derive
-from taichi_dem.engine import Engine
+from taichi_dem.engine.core import Engine
+from taichi_dem.model.constants import derive
 
 from conftest import spec_with
 

@@ -10,7 +10,7 @@ import pytest
 import xarray as xr
 
 import analysis as an
-from taichi_dem.drive import Drive
+from taichi_dem.model.drive import Drive
 
 T, S, D = 0.1, 40, 6e-4  # period [s], samples per period, grain diameter [m]
 R_IN, REST, FLOOR = 4e-3, 0.0, -0.03  # tube's inner radius, its end at rest, the floor [m]

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from taichi_dem.constants import derive
-from taichi_dem.engine import Engine
-from taichi_dem.walls import PlaneWall
+from taichi_dem.engine.core import Engine
+from taichi_dem.engine.walls import PlaneWall
+from taichi_dem.model.constants import derive
 
 
 def sphere_on_floor(c):
@@ -61,7 +61,7 @@ def test_sphere_at_rest_stays_at_rest(paper_spec):
 
 import taichi as ti  # noqa: E402
 
-from taichi_dem.contact_law import ContactLaw  # noqa: E402
+from taichi_dem.engine.contact_law import ContactLaw  # noqa: E402
 
 from conftest import spec_with  # noqa: E402
 
@@ -176,8 +176,8 @@ def test_spring_dashpot_sphere_at_rest_has_no_chatter():
 def test_the_spec_offers_exactly_the_registered_sub_models():
     import typing
 
-    from taichi_dem.contact_models import KINDS, MODELS
-    from taichi_dem.spec import Contact
+    from taichi_dem.engine.contact_models import KINDS, MODELS
+    from taichi_dem.model.spec import Contact
 
     for kind in KINDS:
         assert set(typing.get_args(Contact.model_fields[kind].annotation)) == set(MODELS[kind])

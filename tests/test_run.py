@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from taichi_dem import variables
-from taichi_dem.constants import derive
-from taichi_dem.filling import cache_key
-from taichi_dem.rundir import read_history
-from taichi_dem.schema import schema_text
-from taichi_dem.spec import load_spec
-from taichi_dem.system import Geometry, walls
+from taichi_dem.apps.schema import schema_text
+from taichi_dem.experiment.filling import cache_key
+from taichi_dem.experiment.system import Geometry, walls
+from taichi_dem.model.constants import derive
+from taichi_dem.model.spec import load_spec
+from taichi_dem.recording import variables
+from taichi_dem.recording.rundir import read_history
 
 from conftest import PERIODS, REGISTRY, TINY, edited_spec, run_cli
 

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import analysis as an
-from taichi_dem.spec import SpecError
-from taichi_dem.sweep_spec import load_sweep_spec
+from taichi_dem.apps.sweep_spec import load_sweep_spec
+from taichi_dem.model.spec import SpecError
 
 from conftest import REGISTRY, ROOT, TINY, run_cli
 

@@ -1,12 +1,12 @@
-"""The variable table (taichi_dem/variables.py) is what the run writes and what the README says."""
+"""The variable table (taichi_dem/recording/variables.py) is what the run writes and what the README says."""
 
 import re
 
 import numpy as np
 import xarray as xr
 
-from taichi_dem.observables import SUMS
-from taichi_dem.variables import FILES, VARIABLES, markdown, of_file
+from taichi_dem.recording.observables import SUMS
+from taichi_dem.recording.variables import FILES, VARIABLES, markdown, of_file
 
 from conftest import ROOT
 
@@ -40,7 +40,7 @@ def test_a_file_written_before_a_variable_existed_gains_it_missing(tmp_path):
     """--resume or --extend of a run started before ``bed_particles`` existed: the time series
     gains the variable, its earlier records read as missing (NaN), later ones as written,
     also after the truncation to the checkpoint."""
-    from taichi_dem.writers import RecordFile, open_outputs
+    from taichi_dem.recording.writers import RecordFile, open_outputs
 
     old = [v for v in of_file("timeseries") if v.name != "bed_particles"]
     record = {v.name: 1 for v in old}

@@ -1,5 +1,5 @@
 """The GPU code path, run on every CI run through Vulkan (Mesa's software driver where no GPU
-is present), and the backend choice (taichi_dem/backend.py)."""
+is present), and the backend choice (taichi_dem/engine/backend.py)."""
 
 import os
 import subprocess
@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from taichi_dem import backend, devices
+from taichi_dem.engine import backend, devices
 
 from conftest import PAPER, ROOT
 

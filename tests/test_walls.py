@@ -6,11 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from taichi_dem.constants import derive
-from taichi_dem.domain import Domain
-from taichi_dem.drive import Drive
-from taichi_dem.engine import Engine
-from taichi_dem.walls import AnnulusWall, CylinderWall, PlaneWall
+from taichi_dem.engine.core import Engine
+from taichi_dem.engine.domain import Domain
+from taichi_dem.engine.walls import AnnulusWall, CylinderWall, PlaneWall
+from taichi_dem.model.constants import derive
+from taichi_dem.model.drive import Drive
 
 from conftest import spec_with
 
@@ -163,7 +163,7 @@ def test_a_wall_of_an_unregistered_kind_is_refused_when_the_engine_is_built(pape
     not in WALL_KINDS, and one whose kind code names another class."""
     from dataclasses import dataclass
 
-    from taichi_dem.walls import WALL_KINDS
+    from taichi_dem.engine.walls import WALL_KINDS
 
     c = derive(paper_spec)
 
@@ -185,7 +185,7 @@ def test_a_wall_of_an_unregistered_kind_is_refused_when_the_engine_is_built(pape
 
 
 def test_every_wall_kind_brings_contact_and_outline():
-    from taichi_dem.walls import WALL_KINDS
+    from taichi_dem.engine.walls import WALL_KINDS
 
     for cls in WALL_KINDS.values():
         assert callable(cls.contact) and callable(cls.outline) and callable(cls.as_struct)

@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-from taichi_dem.filling import cache_key, default_cache_dir  # noqa: E402
-from taichi_dem.spec import load_spec  # noqa: E402
+from taichi_dem.experiment.filling import cache_key, default_cache_dir  # noqa: E402
+from taichi_dem.model.spec import load_spec  # noqa: E402
 
 
 def main(argv=None) -> None:

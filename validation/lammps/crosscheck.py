@@ -31,7 +31,7 @@ the dump is analysed.
 
 Only numpy and matplotlib (and xarray/netCDF4 to read our time series) are needed; the
 constants are computed here from the spec (docs/MODEL.md §2-4) and, where taichi_dem imports,
-checked against taichi_dem.constants.derive.
+checked against taichi_dem.model.constants.derive.
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
-HEX_PACKING_2D = math.pi / (2.0 * math.sqrt(3.0))  # as taichi_dem/observables.py
+HEX_PACKING_2D = math.pi / (2.0 * math.sqrt(3.0))  # as taichi_dem/recording/observables.py
 
 
 def start_step(dump_every: int) -> int:
@@ -75,7 +75,7 @@ DEEP_SPEC = REPO / "registry" / "deep" / "baseline.json"
 
 
 # ----------------------------------------------------------------------------------------
-# spec and constants (docs/MODEL.md §2-4, the same formulas as taichi_dem/constants.py)
+# spec and constants (docs/MODEL.md §2-4, the same formulas as taichi_dem/model/constants.py)
 # ----------------------------------------------------------------------------------------
 
 def load_spec(path: str | None) -> dict:
@@ -91,7 +91,7 @@ def load_spec(path: str | None) -> dict:
 
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-from taichi_dem.constants import invert_pade as _invert_pade  # noqa: E402  (the Padé form in one place)
+from taichi_dem.model.constants import invert_pade as _invert_pade  # noqa: E402  (the Padé form in one place)
 
 
 def constants(spec: dict) -> dict:
@@ -147,12 +147,12 @@ def geometry(spec: dict) -> dict:
 
 
 def check_against_engine(spec_path: str | None, c: dict) -> str:
-    """Compare with taichi_dem.constants.derive where the package imports (it is being edited
+    """Compare with taichi_dem.model.constants.derive where the package imports (it is being edited
     by others; a failure to import is reported, not fatal)."""
     try:
         sys.path.insert(0, str(REPO))
-        from taichi_dem.constants import derive  # noqa: PLC0415
-        from taichi_dem.spec import load_spec as ld  # noqa: PLC0415
+        from taichi_dem.model.constants import derive  # noqa: PLC0415
+        from taichi_dem.model.spec import load_spec as ld  # noqa: PLC0415
         if spec_path is None and not DEEP_SPEC.is_file():
             return "derive(): no spec file to load (built-in default used)"
         ours = derive(ld(str(spec_path or DEEP_SPEC)))
@@ -171,7 +171,7 @@ def check_against_engine(spec_path: str | None, c: dict) -> str:
 # ----------------------------------------------------------------------------------------
 
 class Drive:
-    """z(t) = e(t) [a_sin sin wt + a_cos (1 - cos wt)], e = min(1, t/t_ramp) (as taichi_dem/drive.py)."""
+    """z(t) = e(t) [a_sin sin wt + a_cos (1 - cos wt)], e = min(1, t/t_ramp) (as taichi_dem/model/drive.py)."""
 
     def __init__(self, vib: dict):
         self.A, self.f = vib["amplitude"], vib["frequency"]
@@ -265,7 +265,7 @@ def wall_fix(fid: str, region: str, c: dict, mu: float, scale: float = 1.0, grou
 
 
 def vibration_dt(spec: dict, c: dict) -> tuple[float, int, int]:
-    """(dt, steps per sample, samples per period) of the vibrating run, as taichi_dem/run.py's
+    """(dt, steps per sample, samples per period) of the vibrating run, as taichi_dem/apps/run.py's
     Schedule: a whole number of steps per sample, dt <= derive(spec).dt."""
     sps = spec.get("output", {}).get("samples_per_period", 50)
     T = 1.0 / spec["vibration"]["frequency"]
@@ -274,7 +274,7 @@ def vibration_dt(spec: dict, c: dict) -> tuple[float, int, int]:
 
 
 def settle_params(spec: dict, c: dict) -> dict:
-    """taichi_dem/filling.py's settle(): chunks of 2 ms at derive(spec).dt; stop when the rms
+    """taichi_dem/experiment/filling.py's settle(): chunks of 2 ms at derive(spec).dt; stop when the rms
     speed < filling.settle_velocity and t > 0.01 s; give up after filling.max_settle_time."""
     fill = spec.get("filling", {})
     return {"dt": c["dt"], "every": max(1, int(round(0.002 / c["dt"]))),
@@ -284,7 +284,7 @@ def settle_params(spec: dict, c: dict) -> dict:
 
 def silo_friction(spec: dict, wall: str, c: dict) -> float:
     """μ_s of the silo's floor or side wall: 0 where the spec's ``controls.frictionless_silo``
-    frees it (taichi_dem/system.py; the tube keeps μ_s of particle-wall contacts)."""
+    frees it (taichi_dem/experiment/system.py; the tube keeps μ_s of particle-wall contacts)."""
     off = spec.get("controls", {}).get("frictionless_silo", "none")
     if off == "all":
         raise SystemExit("crosscheck: the null control (frictionless_silo 'all', the tube too) is not set up")
@@ -381,7 +381,7 @@ def lammps_input(spec: dict, c: dict, drive: Drive, n_steps: int, dump_every: in
         out += ["fix grav all gravity v_gz vector 0 0 -1"]
     if settle and not static_test:
         out += [
-            "# settle the packing with the tube at rest (taichi_dem/filling.py settle())",
+            "# settle the packing with the tube at rest (taichi_dem/experiment/filling.py settle())",
             f"timestep {settle['dt']:.17g}",
             "compute kin all ke",
             "variable vrms equal sqrt(2.0*c_kin/mass(all))",
@@ -512,7 +512,7 @@ def loop_times(log: Path) -> list:
 
 
 # ----------------------------------------------------------------------------------------
-# (c) observables, with the definitions of taichi_dem/observables.py
+# (c) observables, with the definitions of taichi_dem/recording/observables.py
 # ----------------------------------------------------------------------------------------
 
 def read_dump(path: Path):
@@ -537,7 +537,7 @@ def read_dump(path: Path):
 
 
 def surface_hist(z: np.ndarray, layer: float, z0: float, dz: float, nz: int, radius: float) -> float:
-    """Observer.surface of taichi_dem/observables.py: histogram of bins dz from z0 (clamped),
+    """Observer.surface of taichi_dem/recording/observables.py: histogram of bins dz from z0 (clamped),
     the level with layer/2 particles above it, interpolated inside its bin, plus one radius."""
     keep_above = 0.5 * layer
     if z.size <= keep_above:
@@ -968,9 +968,9 @@ COLLISION_CASES = [  # (partner, vn, vt, omega): oblique impacts from sticking t
 _TAICHI_COLLIDE = r"""
 import json, sys
 sys.path.insert(0, {repo!r})
-from taichi_dem import backend
-from taichi_dem.spec import load_spec
-from taichi_dem.collision import collide
+from taichi_dem.engine import backend
+from taichi_dem.model.spec import load_spec
+from taichi_dem.experiment.impact import collide
 spec = load_spec({spec!r}, {overrides!r})
 backend.init(spec.numerics.arch, 1)
 out = [collide(spec, p, vn, vt, w) for p, vn, vt, w in {cases!r}]
@@ -980,7 +980,7 @@ print("JSON" + json.dumps(out))
 
 def cmd_collisions(args) -> None:
     """Single oblique impacts (pair and flat wall) in LAMMPS and in our engine's own kernels
-    (taichi_dem.collision.collide, the calibration behind python -m taichi_dem.collide):
+    (taichi_dem.experiment.impact.collide, the calibration behind python -m taichi_dem.collide):
     normal restitution, tangential velocity and spin after the impact."""
     spec_path = args.collision_spec
     spec = json.loads(Path(spec_path).read_text())
@@ -997,7 +997,7 @@ def cmd_collisions(args) -> None:
             xs.append((0.0, y0, R))
             vs.append((vt, 0.0, -vn))
             ws.append((0.0, w, 0.0))
-        else:  # as taichi_dem/collision.py: touching at the contact point, upper one first
+        else:  # as taichi_dem/experiment/impact.py: touching at the contact point, upper one first
             z0 = 0.05
             xs += [(0.0, y0, z0 + R), (0.0, y0, z0 - R)]
             vs += [(0.5 * vt, 0.0, -0.5 * vn), (-0.5 * vt, 0.0, 0.5 * vn)]
@@ -1131,7 +1131,7 @@ def main(argv=None) -> None:
                             "CSV packing at once")
         p.add_argument("--state", default=None, help="taichi_dem state npz (the fill cache) for --start state")
         p.add_argument("--dt", type=float, default=None,
-                       help="time step of the vibration (default: as taichi_dem/run.py, T / whole steps)")
+                       help="time step of the vibration (default: as taichi_dem/apps/run.py, T / whole steps)")
         p.add_argument("--fig", default=str(REPO / "docs" / "figures" / "crosscheck_deep.png"))
         p.add_argument("--extra", action="append", metavar="LABEL=PATH",
                        help="plot: more runs (a LAMMPS work folder or a taichi_dem timeseries.nc)")

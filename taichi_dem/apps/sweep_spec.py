@@ -18,7 +18,7 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from .spec import RunSpec, SpecError, apply_overrides, read_json, validate_spec
+from ..model.spec import RunSpec, SpecError, apply_overrides, read_json, validate_spec
 
 
 class SweepSpec(BaseModel):

@@ -2,19 +2,19 @@
 
 Walls, in order: the silo bottom (plane), the silo side (cylinder; absent with
 ``controls.periodic_lateral``, where x and y wrap on a square of the silo's area), the tube
-(solid annulus, vibrated by taichi_dem/drive.py). ``controls.frictionless_silo`` sets sliding
+(solid annulus, vibrated by taichi_dem/model/drive.py). ``controls.frictionless_silo`` sets sliding
 and rolling friction of the side wall, the floor or both to zero when the vibration starts
 (or, with ``controls.frictionless_fill``, while the bed is poured too); the tube keeps the
 particle-wall coefficients, except in the null control (``all``: every wall frictionless).
 """
 
-from .constants import Constants, derive
-from .contact_law import ContactLaw
-from .drive import Drive
-from .engine import Engine
-from .geometry import Geometry
-from .spec import RunSpec
-from .walls import AnnulusWall, CylinderWall, PlaneWall
+from ..engine.contact_law import ContactLaw
+from ..engine.core import Engine
+from ..engine.walls import AnnulusWall, CylinderWall, PlaneWall
+from ..model.constants import Constants, derive
+from ..model.drive import Drive
+from ..model.geometry import Geometry
+from ..model.spec import RunSpec
 
 
 def walls(spec: RunSpec, consts: Constants, geo: Geometry, vibrating: bool) -> list:

@@ -26,7 +26,7 @@ import math
 import numpy as np
 import taichi as ti
 
-from .domain import min_image
+from ..engine.domain import min_image
 
 HEX_PACKING_2D = math.pi / (2.0 * math.sqrt(3.0))
 # the device's scalar sums, by name: slot in Observer.sums

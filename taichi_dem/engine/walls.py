@@ -16,7 +16,7 @@ kind can fall through to another's code. Kinds:
   [z_lo, z_hi] in the particle's (r, z) half-plane gives the inner face, the outer face,
   the lower and upper rims and their edges with one formula.
 
-Every wall may move along z by the drive law of taichi_dem/drive.py (the tube's vibration:
+Every wall may move along z by the drive law of taichi_dem/model/drive.py (the tube's vibration:
 amp = a_sin, amp_cos = a_cos, omega, t_ramp); its velocity enters the contact law.
 """
 
@@ -26,7 +26,7 @@ from typing import ClassVar
 
 import taichi as ti
 
-from .drive import Drive
+from ..model.drive import Drive
 from .types import vec3
 
 PLANE, CYLINDER, ANNULUS = 0, 1, 2
@@ -125,7 +125,7 @@ class CylinderWall:
 @dataclass
 class AnnulusWall:
     """A solid vertical tube (radii r_in..r_out, z from z_lo to z_hi at rest), moved by
-    ``drive`` (taichi_dem/drive.py; the default stands still)."""
+    ``drive`` (taichi_dem/model/drive.py; the default stands still)."""
 
     center: tuple
     r_in: float
@@ -181,13 +181,13 @@ def check_kind(wall) -> int:
     kind = getattr(wall, "kind", None)
     if kind not in WALL_KINDS or not isinstance(wall, WALL_KINDS[kind]):
         raise ValueError(f"{type(wall).__name__}: not a registered wall kind "
-                         f"(taichi_dem.walls.WALL_KINDS: {', '.join(c.__name__ for c in WALL_KINDS.values())})")
+                         f"(taichi_dem.engine.walls.WALL_KINDS: {', '.join(c.__name__ for c in WALL_KINDS.values())})")
     return kind
 
 
 @ti.func
 def wall_motion(wall: ti.template(), t: ti.f64, s: ti.f64, c: ti.f64):
-    """(z offset, velocity) of a wall at time t by the law of taichi_dem/drive.py, given the
+    """(z offset, velocity) of a wall at time t by the law of taichi_dem/model/drive.py, given the
     drive's phase s = sin(wt), c = cos(wt) from the host (Drive.phase: one sine for the host's
     records and the device's contacts; a Vulkan device has no float64 sine). The same for
     every particle, so the force kernel evaluates it once per step."""

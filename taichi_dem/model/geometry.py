@@ -73,7 +73,7 @@ class Geometry:
 
     def domain(self, diameter: float):
         """The engine's box: the silo (or periodic cell) with a margin of one diameter."""
-        from .domain import Domain  # Taichi only when an engine is built
+        from ..engine.domain import Domain  # Taichi only when an engine is built
 
         if self.periodic:
             h = self.half_width

@@ -187,7 +187,7 @@ def write_lammps_data(path, x, radius, density, box_lo, box_hi) -> None:
 
 
 def validate_packing(x, radius, geo, diameter, count, max_overlap=0.05, source="packing") -> None:
-    """PackingError unless the packing fits the system ``geo`` (taichi_dem.geometry.Geometry):
+    """PackingError unless the packing fits the system ``geo`` (taichi_dem.model.geometry.Geometry):
     ``count`` particles of diameter ``diameter`` [m], finite, inside the silo (or periodic cell),
     clear of the tube wall at rest, and no pair overlapping by max_overlap·diameter or more."""
     from scipy.spatial import cKDTree

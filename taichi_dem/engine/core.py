@@ -5,11 +5,11 @@ together. The same object runs full systems and the single-collision tool."""
 import numpy as np
 import taichi as ti
 
+from ..model.constants import Constants
+from ..model.drive import Drive
 from . import backend
-from .constants import Constants
 from .contact_law import ContactLaw
 from .domain import Domain
-from .drive import Drive
 from .forces import ForceField, inverse
 from .integrator import VelocityVerlet
 from .neighbors import NeighborList

@@ -13,11 +13,11 @@ and the upper sphere's spin), and max_friction_ratio = max over steps of |F_t| /
 
 import numpy as np
 
-from .constants import Constants, derive
-from .contact_law import ContactLaw
-from .engine import Engine
-from .spec import RunSpec
-from .walls import PlaneWall
+from ..engine.contact_law import ContactLaw
+from ..engine.core import Engine
+from ..engine.walls import PlaneWall
+from ..model.constants import Constants, derive
+from ..model.spec import RunSpec
 
 _ENGINES: dict = {}
 

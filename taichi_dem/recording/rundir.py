@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from .. import __version__
 from .atomic import DamagedFile, read_arrays, save_arrays, verify, write_text
 from .lock import RUN_LOCK, holder_alive, read_holder
 
@@ -91,7 +91,7 @@ def git_state() -> dict:
     """The commit of the source tree this package runs from and whether it has uncommitted
     changes; both None when the package is not a checkout's own (an installed copy)."""
     top = _git("rev-parse", "--show-toplevel")
-    package = Path(__file__).resolve().parent
+    package = Path(__file__).resolve().parents[1]  # taichi_dem/
     if not top or Path(top).resolve() / package.name != package:
         return {"git_commit": None, "git_dirty": None}
     status = _git("status", "--porcelain", "--untracked-files=no")

@@ -80,7 +80,7 @@ class Friction(_Strict):
 
 
 class Contact(_Strict):
-    """The contact law's sub-models (taichi_dem/contact_models.py, docs/MODEL.md §2); the
+    """The contact law's sub-models (taichi_dem/engine/contact_models.py, docs/MODEL.md §2); the
     defaults are the paper's model."""
 
     normal: Literal["hertz"] = Field(default="hertz", description="elastic normal force: Hertz")
@@ -152,7 +152,7 @@ class Tube(_Strict):
 
 
 class Vibration(_Strict):
-    """The tube's drive (taichi_dem/drive.py): z_tube(t) = bottom + A sin(2 pi f t) (Eq. 8,
+    """The tube's drive (taichi_dem/model/drive.py): z_tube(t) = bottom + A sin(2 pi f t) (Eq. 8,
     ``start = "sine"``), or from rest at its lowest position, or with the amplitude ramped."""
 
     amplitude: float = Field(ge=0, description="amplitude A [m]")
@@ -189,7 +189,7 @@ class Controls(_Strict):
 
 
 class Filling(_Strict):
-    """The initial bed (tube at rest; taichi_dem/filling.py)."""
+    """The initial bed (tube at rest; taichi_dem/experiment/filling.py)."""
 
     method: Literal["random", "lattice", "file"] = Field(
         default="random",

@@ -7,12 +7,12 @@ import os
 import sys
 import textwrap
 
-from . import __version__
-from .spec import SpecError, load_spec
+from .. import __version__
+from ..model.spec import SpecError, load_spec
 
 EXIT_BAD_INPUT = 2
 DISPATCHER = "taichi-dem"
-_via_dispatcher = False  # set by taichi_dem.main: the commands then call themselves "taichi-dem <command>"
+_via_dispatcher = False  # set by taichi_dem.apps.main: the commands then call themselves "taichi-dem <command>"
 
 
 def prog(module: str, command: str) -> str:

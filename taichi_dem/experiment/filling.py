@@ -8,7 +8,7 @@
      ``filling.insertion_fraction``; poured under gravity with the run's own contact law;
    - ``lattice``: a jittered staggered lattice (``lattice``), poured; it collapses in place
      into a crystal (layers 0.6 d apart), kept for comparison only;
-   - ``file``: the packing in ``filling.file`` (taichi_dem/packing_files.py), validated
+   - ``file``: the packing in ``filling.file`` (taichi_dem/experiment/packing_files.py), validated
      (inside the walls, overlaps below ``filling.max_overlap`` d, the spec's diameter),
      then settled.
    ``count * (1 + filling.extra_fraction)`` spheres are poured when the bed is levelled.
@@ -16,12 +16,12 @@
    the free surfaces inside and outside the tube are at the same height, as in the paper.
 3. Settle again. "Settled" means the rms particle speed is below
    ``filling.settle_velocity``; not settled within ``filling.max_settle_time`` is an error.
-4. Measure the bed (taichi_dem/bed_metrics.py: bulk packing fraction, layering, Q6,
+4. Measure the bed (taichi_dem/experiment/bed_metrics.py: bulk packing fraction, layering, Q6,
    coordination) and the levelled surfaces; kept as ``bed_*`` entries with the state.
 
 The settled state (contact history included) is cached as an .npz keyed by a hash of the
 spec fields that determine it (and of the packing file's bytes), written atomically with a
-checksum (taichi_dem/atomic.py). An entry that cannot be read or fails its checksum is moved
+checksum (taichi_dem/recording/atomic.py). An entry that cannot be read or fails its checksum is moved
 aside (``*.damaged``) and the bed is poured again; a cache that cannot be written costs the
 cache, not the run. ``controls.frictionless_silo``
 is not among them: the control changes the walls only when the vibration starts, so the
@@ -38,9 +38,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .atomic import DamagedFile, load_arrays, save_arrays, set_aside
-from .constants import derive
+from .. import __version__
+from ..model.constants import derive
+from ..recording.atomic import DamagedFile, load_arrays, save_arrays, set_aside
 from .system import Geometry, build_engine
 
 
@@ -283,9 +283,9 @@ def fill(spec, cache_dir: Path | None = None, progress=None, warn=_stderr) -> di
 
 def measure_bed(engine, spec, geo: Geometry, consts) -> dict:
     """The settled bed's surfaces (as the run's observables define them) and bulk measures
-    (taichi_dem/bed_metrics.py), as 0-d arrays named bed_*."""
+    (taichi_dem/experiment/bed_metrics.py), as 0-d arrays named bed_*."""
+    from ..recording.observables import Observer
     from .bed_metrics import measure
-    from .observables import Observer
 
     obs = Observer(engine, geo, consts.radius, spec.profile_bin_count()).sample(geo.tube_z_lo)
     out = {"surface_inside_m": obs["column_height"], "surface_outside_m": obs["bed_height"]}

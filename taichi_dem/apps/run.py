@@ -1,0 +1,660 @@
+"""``python -m taichi_dem.run SPEC.json [--out DIR] [--arch cpu|gpu|auto] [--resume] [--force]
+[--set key=value ...]`` — the vibrated-tube run: fill (or reuse the cached packing), vibrate
+the tube for ``vibration.periods`` periods, write NetCDF outputs and checkpoints.
+
+One process writes a run directory at a time (taichi_dem/recording/lock.py); SIGTERM and SIGINT
+finish the current sample, write a checkpoint and leave the status ``interrupted``.
+
+Exit codes: 0 complete, 1 the run failed or was interrupted (status.json says why; outputs
+are kept), 2 bad input or a run directory it will not touch or cannot continue.
+"""
+
+import contextlib
+import errno
+import json
+import math
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..model.spec import SpecError
+from .cli import add_spec_arguments, fail, load_or_exit, make_parser, stdout_to_stderr
+
+
+def parse(argv):
+    p = make_parser(
+        "taichi_dem.run", "run",
+        "The vibrated-tube run: build the initial bed (or reuse the cached packing), vibrate\n"
+        "the tube for vibration.periods periods, and write NetCDF outputs, checkpoints and\n"
+        "status.json into the run directory. A progress bar on stderr shows samples,\n"
+        "period, simulated time, steps/s, the current rise and the ETA.",
+        examples=[
+            ("registry/quick/quick_baseline.json", "the reduced baseline (3 periods) into runs/quick_baseline"),
+            ("registry/quick/quick_baseline.json --resume", "continue an interrupted run from its last checkpoint"),
+            ("registry/quick/quick_baseline.json --extend 6", "continue the complete 3-period run to 6 periods"),
+            ("registry/deep/baseline.json --out runs/deep --threads 2 --set vibration.periods=5",
+             "the deep case for 5 periods on 2 threads"),
+        ],
+        exit_codes=[(0, "the run is complete"),
+                    (1, "the run failed or was interrupted (NaN, a particle leaving the domain, contact-slot "
+                        "overflow, a bed that does not settle, a full disk; SIGTERM or SIGINT: the current "
+                        "sample is finished and checkpointed; status.json says why, the outputs are kept)"),
+                    (2, "bad input: the spec, a --set override, or the run directory: held by another "
+                        "process (named), not a run, a complete run, or with no usable checkpoint or a "
+                        "damaged output to continue from (named; the run's outputs are left as they were)")])
+    add_spec_arguments(p)
+    p.add_argument("--out", type=Path, help="run directory (default runs/<spec name>)")
+    p.add_argument("--arch", choices=("cpu", "cuda", "vulkan", "gpu", "auto"),
+                   help="backend (default: numerics.arch): gpu = CUDA, else a Vulkan GPU; auto = a GPU, else the CPU")
+    p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+    p.add_argument("--extend", type=float, metavar="PERIODS",
+                   help="continue a complete run (same spec but vibration.periods) to PERIODS periods in all; "
+                        "the result equals a run asked for PERIODS from the start")
+    p.add_argument("--force", action="store_true", help="overwrite an existing run directory")
+    p.add_argument("--cache", type=Path, help="filling cache (default $TAICHI_DEM_CACHE or ~/.cache/taichi_dem)")
+    p.add_argument("--threads", type=int, help="CPU threads (default: numerics.cpu_threads, else all cores)")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar or progress lines: warnings and errors only on stderr (run.log keeps every "
+                        "event)")
+    p.add_argument("-v", "--verbose", action="store_true", help="every progress update as a line of its own")
+    return p.parse_args(argv)
+
+
+def _foreign(run_dir: Path) -> bool:
+    """A directory with content that is not a run's."""
+    from ..recording.lock import RUN_LOCK
+    from ..recording.rundir import STATUS
+
+    return run_dir.is_dir() and not (run_dir / STATUS).exists() and any(p.name != RUN_LOCK for p in run_dir.iterdir())
+
+
+def lock_dir(run_dir: Path, force: bool, extend: bool):
+    """Take the run directory's lock before anything is written (exit 2 naming the holder),
+    not yet recorded in it (a refusal leaves the directory as it was); returns the lock and
+    the record of a dead holder it took over (None if none)."""
+    from ..recording.lock import RUN_LOCK, DirLock, Locked
+
+    if not (run_dir / RUN_LOCK).exists():  # no lock file is left in a directory that is not a run's
+        if extend and not run_dir.exists():
+            fail(f"--extend: {run_dir} holds no complete run")
+        if _foreign(run_dir) and not force:
+            fail(f"--out {run_dir}: directory exists and does not hold a run; use --force to overwrite")
+    lock = DirLock(run_dir)
+    try:
+        return lock, lock.acquire(claim=False)
+    except Locked as err:
+        fail(f"--out {err}")
+    except OSError as err:
+        fail(f"--out {run_dir}: cannot take the run directory's lock ({err.strerror or err})")
+
+
+def prepare_dir(run_dir: Path, resume: bool, force: bool, extend: bool = False, stale: dict | None = None):
+    """Check the run directory (locked by this process; ``stale``: the record of a dead
+    holder it took over); returns the checkpoint (rundir.Checkpoint) to continue from when a
+    resume or an extension applies, else None."""
+    from ..recording.atomic import DamagedFile
+    from ..recording.lock import describe
+    from ..recording.rundir import clear, read_status
+
+    try:
+        status = read_status(run_dir)
+        state = None if status is None else status["state"]
+    except DamagedFile as err:
+        status, state = {"state": "unknown"}, f"state unknown: {err}"
+    if state == "running":  # this process holds the lock: the one that wrote it is gone
+        state = (f"running when its process, {describe(stale)}, stopped: killed or crashed" if stale
+                 else "running, but no process holds its lock")
+    if extend:
+        if status is None or status["state"] != "complete":
+            fail(f"--extend: {run_dir} holds no complete run" + ("" if status is None else f" ({state}; use --resume)"))
+        ckpt = _checkpoint(run_dir, "--extend")
+        if ckpt is None:
+            fail(f"--extend: {run_dir} has no final checkpoint (written by taichi_dem before 0.2)")
+        return ckpt
+    if status is None and _foreign(run_dir) and not force:
+        fail(f"--out {run_dir}: directory exists and does not hold a run; use --force to overwrite")
+    if status is not None:
+        if force:
+            clear(run_dir)
+        elif status["state"] == "complete":
+            fail(f"--out {run_dir}: holds a complete run; use --force to overwrite it")
+        elif not resume:
+            fail(f"--out {run_dir}: holds an unfinished run ({state}); use --resume or --force")
+        else:
+            ckpt = _checkpoint(run_dir, "--resume")
+            if ckpt is not None:
+                return ckpt
+            clear(run_dir)  # no checkpoint yet: nothing to keep
+    return None
+
+
+def _checkpoint(run_dir: Path, flag: str):
+    from ..recording.rundir import CheckpointError, load_checkpoint
+
+    try:
+        return load_checkpoint(run_dir)
+    except CheckpointError as err:
+        fail(f"{flag}: {err}")
+
+
+def stored_spec(run_dir: Path, flag: str) -> dict:
+    """The spec.json of the run in ``run_dir`` (exit 2 if it cannot be read)."""
+    path = run_dir / "spec.json"
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError) as err:
+        fail(f"{flag}: {path}: cannot read the spec the run started with ({type(err).__name__}: {err}); "
+             f"start the run again with --force")
+
+
+class DiskFull(RuntimeError):
+    """Less free space where the run writes than it keeps in reserve."""
+
+
+RESERVE_MARGIN = 1 << 20  # bytes kept free beyond twice a checkpoint
+
+
+class Schedule:
+    """Steps per sample, per period, and the sample indices of profiles, snapshots, checkpoints."""
+
+    def __init__(self, spec, dt_max: float):
+        out, vib = spec.output, spec.vibration
+        period = 1.0 / vib.frequency
+        self.per_sample = max(1, math.ceil(period / dt_max / out.samples_per_period))
+        self.samples_per_period = out.samples_per_period
+        self.dt = period / (self.per_sample * out.samples_per_period)  # <= dt of the spec
+        self.total = int(round(vib.periods * out.samples_per_period))
+        self.snapshot_every = max(1, int(round(out.snapshot_every_periods * out.samples_per_period)))
+        self.checkpoint_every = max(1, int(round(out.checkpoint_every_periods * out.samples_per_period)))
+
+
+def main(argv=None) -> int:
+    args = parse(argv)
+    spec = load_or_exit(args)
+    try:
+        spec.require_system()
+    except SpecError as err:
+        fail(f"{args.spec}: {err}")
+    from ..engine import backend
+    from .interrupt import Interrupted, Signals
+
+    try:
+        backend.choose(args.arch or spec.numerics.arch)
+    except backend.BackendError as err:
+        fail(str(err))
+    run_dir = args.out or Path("runs") / spec.name
+    extend = args.extend is not None
+    if extend and (args.resume or args.force):
+        fail("--extend: not with --resume or --force")
+    with Signals() as signals:
+        lock = None
+        try:
+            lock, stale = lock_dir(run_dir, args.force, extend)
+            ckpt = prepare_dir(run_dir, args.resume, args.force, extend, stale)
+            if ckpt is not None:
+                spec = continued_spec(spec, run_dir, args)
+            lock.claim()
+            with stdout_to_stderr():
+                return execute(spec, run_dir, "extend" if extend else "resume" if ckpt else "start", args,
+                               ckpt, stale, signals)
+        except Interrupted as err:
+            fail(f"interrupted by {err.name}", code=1)
+        finally:
+            if lock is not None:
+                lock.release()
+
+
+def run(spec, out=None, *, overrides=(), resume: bool = False, extend: float | None = None, force: bool = False,
+        cache=None, arch: str | None = None, threads: int | None = None, quiet: bool = True) -> int:
+    """The run command as a function (``from taichi_dem import run``): ``run(SPEC, OUT,
+    overrides=["vibration.periods=1"])`` does what ``python -m taichi_dem.run SPEC --out OUT
+    --set vibration.periods=1 -q`` does and returns its exit code (2 for bad input)."""
+    argv = [str(spec)] + (["--out", str(out)] if out is not None else [])
+    for text in overrides:
+        argv += ["--set", text]
+    argv += ["--resume"] * resume + ["--force"] * force + ["-q"] * quiet
+    for flag, value in (("--extend", extend), ("--cache", cache), ("--arch", arch), ("--threads", threads)):
+        if value is not None:
+            argv += [flag, str(value)]
+    try:
+        return main(argv)
+    except SystemExit as err:  # the command line's clean errors
+        return err.code if isinstance(err.code, int) else 1
+
+
+def continued_spec(spec, run_dir: Path, args):
+    """The spec of a resume (the run's own, exit 2 if it differs) or an extension (the run's,
+    with the new vibration.periods)."""
+    extend = args.extend is not None
+    flag = "--extend" if extend else "--resume"
+    stored = stored_spec(run_dir, flag)
+    if extend:
+        before = stored["vibration"]["periods"]
+        if not args.extend > before:
+            fail(f"--extend {args.extend:g}: the run in {run_dir} already has {before:g} periods")
+        stored["vibration"]["periods"] = args.extend
+        spec = spec.model_copy(update={"vibration": spec.vibration.model_copy(update={"periods": args.extend})})
+    mine = spec.model_dump(mode="json")
+    if stored != mine:
+        changed = sorted(k for k in stored if stored[k] != mine.get(k))
+        fail(f"{flag}: the spec differs from the one the run in {run_dir} started with "
+             f"(sections: {', '.join(changed)}){'; only vibration.periods may change' if extend else ''}")
+    return spec
+
+
+def execute(spec, run_dir: Path, event: str, args, ckpt, stale, signals) -> int:
+    """The run in named steps (``VibratedRun``), under the one error policy (``_failure``).
+    ``event``: start, resume or extend (the last two continue from ``ckpt``, a
+    rundir.Checkpoint); ``stale``: the record of a dead process whose lock was taken over;
+    ``signals``: the interrupt.Signals in force."""
+    from ..engine import backend
+    from ..recording.atomic import set_aside
+    from ..recording.lock import describe
+    from ..recording.rundir import append_history, versions, write_json, write_status
+    from ..recording.runlog import NORMAL, QUIET, VERBOSE, RunLog
+
+    log = RunLog(run_dir, QUIET if args.quiet else VERBOSE if args.verbose else NORMAL)
+    device = args.arch or spec.numerics.arch
+    try:
+        if stale:
+            log.warn(f"took over the lock of {describe(stale)}: that process is gone (killed or crashed)")
+        for bad in ckpt.skipped if ckpt else ():  # moved aside: the next checkpoint keeps the good one as previous
+            where = set_aside(bad.path) if bad.path.exists() else "not there"
+            log.warn(f"{bad}: {where}; continuing from the previous checkpoint {ckpt.path}")
+        device = backend.init(device, args.threads or spec.numerics.cpu_threads)
+        write_json(run_dir / "spec.json", spec.model_dump(mode="json"))
+        code, where = versions(), {"device": device, "device_name": backend.device_name()}
+        if event == "start":
+            write_json(run_dir / "versions.json", {**code, **where})
+        entry = append_history(run_dir, event, code, backend=device, device_name=where["device_name"],
+                               periods=spec.vibration.periods)
+        log.event(f"{event}: {spec.name} on {device} ({backend.device_name()}), {spec.vibration.periods:g} periods, "
+                  f"into {run_dir}")
+        write_status(run_dir, "running", device=device, phase="filling")
+        run = VibratedRun(spec, run_dir, device, args, log, signals)
+        run.prepare()
+        if event == "start":
+            run.start(args.cache)
+        else:
+            run.restore(ckpt)
+        run.open_files(entry)
+        run.sample_loop()
+        run.finish()
+    except BaseException as err:  # noqa: BLE001 - every failure is reported by one policy
+        return _failure(err, run_dir, device, spec, log)
+    return 0
+
+
+def _disk_full(err: BaseException, run_dir: Path) -> bool:
+    """The error came of a full disk: ENOSPC or EDQUOT in its chain, or (NetCDF says only
+    "HDF error") less than 1 MiB left where the run writes."""
+    seen = err
+    while seen is not None:
+        if isinstance(seen, OSError) and seen.errno in (errno.ENOSPC, errno.EDQUOT):
+            return True
+        seen = seen.__cause__ or seen.__context__
+    try:
+        return shutil.disk_usage(run_dir).free < 1 << 20
+    except OSError:
+        return False
+
+
+def _failure(err: BaseException, run_dir: Path, device: str, spec, log) -> int:
+    """The error policy: one message (stderr and run.log), status.json says why, the outputs
+    are kept; exit code 2 for a damaged file the run cannot continue from, else 1 (a
+    non-Exception other than an interrupt is re-raised). Nothing here raises for a file it
+    cannot write (a full disk): that file is left as it was."""
+    from ..engine.neighbors import ContactOverflowError, DomainError
+    from ..experiment.filling import FillError
+    from ..model.geometry import Geometry
+    from ..recording.atomic import DamagedFile
+    from ..recording.rundir import write_status
+    from .interrupt import Interrupted
+
+    state, code = "failed", 1
+    if isinstance(err, Interrupted):
+        state = "interrupted"
+        reason = f"interrupted by {err.name}{err.where}; continue with --resume"
+    elif isinstance(err, DamagedFile):
+        reason, code = f"{err}: the run cannot continue from its checkpoint; start it again with --force", 2
+    elif isinstance(err, DomainError):
+        geo = Geometry.of(spec)
+        reason = (f"{err}. The domain reaches z = {geo.top:.4g} m (silo.bottom + silo.height) and the tube's top "
+                  f"z = {geo.tube_z_hi:.4g} m at rest (tube.bottom + tube.length): raise silo.height, and "
+                  f"tube.length if the column reached the tube's top")
+    elif isinstance(err, (ContactOverflowError, FillError)):
+        reason = str(err)
+    elif isinstance(err, DiskFull):
+        reason = f"{err}; free some space, then continue with --resume"
+    elif isinstance(err, Exception) and _disk_full(err, run_dir):
+        reason = (f"no space left on the device of {run_dir} ({type(err).__name__}: {err}); free some space, "
+                  f"then continue with --resume (from the last checkpoint; the output file being written when "
+                  f"the disk filled may be damaged)")
+    elif isinstance(err, Exception):  # anything else: keep the outputs, say why, keep the traceback
+        import traceback
+
+        path = run_dir / "traceback.txt"
+        try:
+            path.write_text("".join(traceback.format_exception(err)))
+            kept = f"traceback in {path}"
+        except OSError as why:
+            kept = f"no traceback: {path} could not be written ({why.strerror or why})"
+        reason = f"{type(err).__name__}: {err} ({kept}; continue with --resume)"
+    else:
+        raise err
+    with contextlib.suppress(OSError):
+        write_status(run_dir, state, device=device, reason=reason)
+    if state == "interrupted":
+        log.alert(reason)
+    else:
+        log.error(f"run failed: {reason}")
+    return code
+
+
+class VibratedRun:
+    """One run's steps: ``prepare`` (constants, engine, observer, tracers), ``start`` (fill
+    and the first sample) or ``restore`` (from the checkpoint), ``open_files`` (outputs,
+    truncated to the checkpoint on resume), ``sample_loop`` (steps, samples, profiles,
+    snapshots, checkpoints, progress), ``finish``."""
+
+    def __init__(self, spec, run_dir: Path, device: str, args, log, signals):
+        self.spec, self.run_dir, self.device, self.args, self.log = spec, run_dir, device, args, log
+        self.signals = signals  # interrupt.Signals: a SIGTERM or SIGINT asked for in the sample loop
+        self.ckpt = None
+        self.ckpt_bytes = 0  # the size of a checkpoint: the last one written, or the state's arrays
+        self.k_ckpt = 0  # the sample of the last checkpoint written or continued from (0: none yet)
+        self.bed = {}
+        self.obs = {}
+        self.t_start = time.perf_counter()
+
+    def prepare(self) -> None:
+        from ..experiment.system import Geometry, build_engine, wall_outlines
+        from ..model.constants import derive
+        from ..model.drive import Drive
+        from ..recording.contact_network import ContactNetwork
+        from ..recording.field_grid import FieldGrid
+        from ..recording.observables import Observer, TracerSets
+        from ..recording.rundir import write_json
+        from ..recording.slab_frames import FrameSlab
+
+        spec = self.spec
+        write_json(self.run_dir / "walls.json", {"walls": wall_outlines(spec)})
+        consts0 = derive(spec)
+        self.sched = Schedule(spec, consts0.dt)
+        self.consts = derive(spec.model_copy(update={"numerics": spec.numerics.model_copy(
+            update={"dt_fraction": consts0.t_col / self.sched.dt})}))
+        self.geo = Geometry.of(spec)
+        self.drive = Drive.of(spec.vibration)
+        self.engine = build_engine(spec, consts=self.consts)
+        self.bins = spec.profile_bin_count()
+        self.observer = Observer(self.engine, self.geo, self.consts.radius, self.bins)
+        self.tracers = TracerSets(spec, self.sched, self.geo, 2 * self.consts.radius)
+        out, d = spec.output, 2 * self.consts.radius
+        self.fields = FieldGrid(self.geo, self.consts.radius, out.field_bin_diameters, self.drive.highest,
+                                self.drive.lowest) if out.fields else None
+        self.frames = FrameSlab(self.engine.n, 0.5 * out.frame_slab_diameters * d) if out.frames_per_period else None
+        self.frame_every = out.samples_per_period // max(out.frames_per_period, 1)
+        self.network = ContactNetwork(self.engine) if out.contacts_in_snapshots else None
+
+    def start(self, cache) -> None:
+        """Fill (or reuse the cached packing), switch the vibration on, take sample 0's
+        observables and choose the first tracers."""
+        from ..experiment.filling import fill
+        from ..experiment.system import set_vibration
+
+        start = fill(self.spec, cache, progress=self.log, warn=self.log.warn)
+        self.bed = {k: float(v) for k, v in start.items() if k.startswith("bed_")}
+        start = {**start, "steps": np.int64(0), "last_rebuild": np.int64(0)}
+        self.ckpt_bytes = sum(np.asarray(v).nbytes for v in start.values())
+        self.engine.restore(start)
+        set_vibration(self.engine, self.spec, self.consts, on=True)
+        self.engine.refresh_forces()
+        first = self.observer.sample(self.geo.tube_z_lo)
+        self.observer.take_profile()  # the sample that chose the tracers is not a profile sample
+        self.tracers.choose_due(0, start["x"], self.geo.tube_z_lo, first["column_height"])
+        self.k0 = 0
+        self.observer.set_tracers(self.tracers.ids)
+
+    def restore(self, checkpoint) -> None:
+        """Continue from ``checkpoint`` (rundir.Checkpoint): engine, profile sums, tracers,
+        sample index."""
+        from ..experiment.system import set_vibration
+
+        self.ckpt = ckpt = checkpoint.state
+        self.ckpt_bytes = checkpoint.path.stat().st_size
+        set_vibration(self.engine, self.spec, self.consts, on=True)
+        self.engine.restore(ckpt)
+        self.observer.restore_profile(ckpt)
+        if self.fields:
+            self.fields.restore(ckpt)
+        self.tracers.restore(ckpt)
+        self.k0 = self.k_ckpt = int(ckpt["sample"])
+        self.obs = {"column_height": float(ckpt.get("column_height", np.nan))}  # the sample before the next
+        self.observer.set_tracers(self.tracers.ids)
+        self.log.event(f"continuing from the checkpoint at sample {self.k0} "
+                       f"(period {self.k0 / self.sched.samples_per_period:g}, {checkpoint.path.name})")
+
+    def open_files(self, entry: dict) -> None:
+        """The output files (the four of every run, and those of fields, frames and contacts
+        if the spec asks for them): created with their attributes (source, history,
+        references) on a start, appended to (history gains a line; records after the
+        checkpoint dropped) on a resume or an extension, which first checks that each is
+        there, readable and reaches the checkpoint (atomic.DamagedFile if not). ``entry``:
+        this event's line of history.jsonl."""
+        from ..experiment.system import wall_outlines
+        from ..recording.atomic import DamagedFile
+        from ..recording.field_grid import __doc__ as fields_doc
+        from ..recording.observables import __doc__ as observables_doc
+        from ..recording.rundir import REFERENCES, check_outputs, source_text
+        from ..recording.variables import FILES, OPTIONAL
+        from ..recording.writers import open_outputs
+
+        resumed = entry["event"] != "start"
+        line = f"{entry['time']} {entry['event']}: {' '.join(map(str, entry['command']))} ({source_text(entry)})"
+
+        spec, geo, vib = self.spec, self.geo, self.spec.vibration
+        attrs = {"title": f"taichi_dem run {spec.name}", "Conventions": "CF-1.8",
+                 "observables": observables_doc, "period_s": 1.0 / vib.frequency, "dt_s": self.consts.dt,
+                 "tube_inner_radius_m": geo.tube_r_in, "tube_outer_radius_m": geo.tube_r_out,
+                 "lateral_reach_m": geo.lateral_reach, "regime": spec.regime(),
+                 "filling_method": spec.filling.method, "vibration_start": vib.start,
+                 "vibration_amplitude_m": vib.amplitude, "vibration_frequency_Hz": vib.frequency,
+                 "gravity_m_s2": spec.gravity, "source": source_text(entry), "history": line,
+                 "references": REFERENCES, **self.bed}
+        names = [f for f in FILES if f not in OPTIONAL or getattr(spec.output, OPTIONAL[f])]
+        grid = self.fields
+        if resumed:
+            k0, ckpt, per = self.k0, self.ckpt, self.sched.samples_per_period
+            kept = {"timeseries": k0 + 1, "tracers": k0 + 1, "profiles": k0 // per, "fields": k0 // per,
+                    "frames": k0 // self.frame_every + 1, "snapshots": int(ckpt["snapshots"]),
+                    "contacts": int(ckpt["snapshots"])}
+            for name, count in check_outputs(self.run_dir, names).items():
+                if count < kept[name]:
+                    raise DamagedFile(self.run_dir / f"{name}.nc", f"{count} records, fewer than the {kept[name]} "
+                                      f"the checkpoint at sample {k0} follows")
+        sizes = {"tracer": self.tracers.size, "r2": self.bins, "particle": self.engine.n,
+                 **({"r": grid.nr, "z": grid.nz[0], "z_tube": grid.nz[1]} if grid else {})}
+        self.files = files = open_outputs(self.run_dir, names, sizes, attrs)
+        if not resumed:
+            files["tracers"].write_static(tracer=np.arange(self.tracers.size), **self.tracers.static())
+            files["profiles"].write_static(r2=self.observer.r2_centres)
+            files["snapshots"].write_static(particle=np.arange(self.engine.n),
+                                            radius=self.engine.state.get()["radius"])
+            if grid:
+                files["fields"].write_static(**grid.coordinates())
+                files["fields"].set_attrs(coarse_graining=fields_doc, cell_width_r_m=grid.dr, cell_height_m=grid.dz)
+            if self.frames:
+                files["frames"].set_attrs(slab_half_width_m=self.frames.half_width)
+            if self.network:
+                files["contacts"].set_attrs(walls=", ".join(w["kind"] for w in wall_outlines(spec)))
+            self.obs = self.record(self.tube_lo())
+            if self.frames:
+                self.frame()
+            self.snapshot()
+        else:  # drop whatever was written after the checkpoint
+            for name, f in files.items():
+                f.truncate(kept[name])
+            for f in files.values():
+                f.add_history(line)
+
+    # -- one sample ---------------------------------------------------------------------
+    def tube_lo(self) -> float:
+        """z of the tube's lower end now."""
+        return self.geo.tube_z_lo + self.drive.offset(self.engine.time)
+
+    def record(self, tube_lo: float) -> dict:
+        """The time-series and tracer records of the current state (tube's end at ``tube_lo``)."""
+        t = self.engine.time
+        obs = self.observer.sample(tube_lo)
+        self.files["timeseries"].append(time=t, tube_z=tube_lo, tube_vz=self.drive.velocity(t), **obs)
+        xv = self.observer.tracers()
+        xv[self.tracers.ids < 0] = np.nan  # sets not chosen yet
+        self.files["tracers"].append(time=t, **{k: xv[:, c] for c, k in enumerate(("x", "y", "z", "vx", "vy", "vz"))})
+        return obs
+
+    def snapshot(self) -> None:
+        """A full snapshot, and the contact network with it if the spec asks."""
+        st = self.engine.get_state()
+        snaps = self.files["snapshots"]
+        number = len(snaps)
+        snaps.append(snapshot=number, time=self.engine.time, x=st["x"][:, 0], y=st["x"][:, 1], z=st["x"][:, 2],
+                     vx=st["v"][:, 0], vy=st["v"][:, 1], vz=st["v"][:, 2],
+                     wx=st["w"][:, 0], wy=st["w"][:, 1], wz=st["w"][:, 2],
+                     contacts=self.engine.contact_counts(st))
+        if self.network:
+            net = self.network.take(st)
+            vectors = {name: net.pop(name) for name in ("wall_point", "wall_force")}
+            self.files["contacts"].append(snapshot=number, time=self.engine.time, pairs=len(net["pair_i"]),
+                                          wall_contacts=len(net["wall_particle"]), **net,
+                                          **{f"{name}_{c}": val[:, k] for name, val in vectors.items()
+                                             for k, c in enumerate("xyz")})
+
+    def frame(self) -> None:
+        """An animation frame: the slab's particles now."""
+        slab, frames = self.frames.take(self.engine.state), self.files["frames"]
+        frames.append(frame=len(frames), time=self.engine.time, tube_z=self.tube_lo(), slab_particles=len(slab["id"]),
+                                    **{f"slab_{k}": val for k, val in slab.items()})
+
+    def checkpoint(self, k: int) -> None:
+        from ..recording.rundir import CHECKPOINT, save_checkpoint
+
+        save_checkpoint(self.run_dir, {**self.engine.get_state(), **self.observer.profile_state(),
+                                       **(self.fields.state() if self.fields else {}),
+                                       **self.tracers.state(), "sample": np.int64(k),
+                                       "column_height": np.float64(self.obs["column_height"]),
+                                       "snapshots": np.int64(len(self.files["snapshots"]))})
+        self.ckpt_bytes, self.k_ckpt = (self.run_dir / CHECKPOINT).stat().st_size, k
+        self.log.note(f"checkpoint at sample {k} (period {k / self.sched.samples_per_period:g})")
+
+    def sample(self, k: int) -> None:
+        """Step to sample ``k`` and write what falls due there: records, profiles, fields,
+        frames, snapshots, the checkpoint, the status."""
+        from ..recording.rundir import write_status
+
+        sched, engine, files, vib = self.sched, self.engine, self.files, self.spec.vibration
+        engine.step(sched.per_sample)
+        tube_lo = self.tube_lo()
+        if self.tracers.choose_due(k, lambda: engine.get_state()["x"], tube_lo, self.obs["column_height"]):
+            self.observer.set_tracers(self.tracers.ids)
+            files["tracers"].write_static(**self.tracers.static())
+        self.obs = self.record(tube_lo)
+        if self.fields:
+            st = engine.state
+            self.fields.sample(st.x, st.v, st.n, tube_lo, self.drive.velocity(engine.time))
+        if self.frames and k % self.frame_every == 0:
+            self.frame()
+        if k % sched.samples_per_period == 0:
+            period = dict(period=k // sched.samples_per_period - 1, period_start=engine.time - 1.0 / vib.frequency)
+            mean_vz, count = self.observer.take_profile()
+            files["profiles"].append(**period, mean_vz=mean_vz, samples=count)
+            if self.fields:
+                grid = self.fields.take()
+                files["fields"].append(**period, **{name + ("" if frame == "lab" else "_tube_frame"): val
+                                                    for frame, values in grid.items()
+                                                    for name, val in values.items()})
+        on_cadence = k % sched.snapshot_every == 0
+        if on_cadence:
+            self.snapshot()
+        if k % sched.checkpoint_every == 0 or k == sched.total:  # the last: for --extend
+            self.checkpoint(k)
+        if k == sched.total and not on_cadence:  # the end's own snapshot, after the checkpoint,
+            self.snapshot()                      # so that an extension drops it
+        if k % sched.samples_per_period == 0:
+            write_status(self.run_dir, "running", device=self.device, phase="vibrating", progress=k / sched.total)
+
+    def check_stop(self, k: int) -> None:
+        """After sample ``k``: stop (``stop``) for a SIGTERM or SIGINT asked for, or for a
+        disk with less free space than twice a checkpoint and 1 MiB: enough for one more
+        sample and a checkpoint, so that no output is left half-written."""
+        from .interrupt import Interrupted
+
+        k_text = f" after sample {k} (period {k / self.sched.samples_per_period:g})"
+        if self.signals.requested:
+            self.stop(k, Interrupted(self.signals.requested, f"{k_text}, checkpoint written"))
+        free, reserve = shutil.disk_usage(self.run_dir).free, 2 * self.ckpt_bytes + RESERVE_MARGIN
+        if free < reserve:
+            self.stop(k, DiskFull(f"the disk of {self.run_dir} is nearly full: {free / 1e6:.1f} MB free, less than "
+                                  f"the {reserve / 1e6:.1f} MB a run keeps in reserve (twice a checkpoint and 1 MiB) "
+                                  f"so that no output is left half-written; stopped{k_text} with a checkpoint"))
+
+    def stop(self, k: int, err: BaseException) -> None:
+        """A checkpoint at sample ``k`` (unless it has one, or is the start), then ``err``."""
+        if k != self.k_ckpt:
+            self.checkpoint(k)
+        raise err
+
+    def sample_loop(self) -> None:
+        """The samples from the one after the start (or the checkpoint) to the end, with a
+        progress bar; a SIGTERM or SIGINT or a disk running full stops it after the current
+        sample (``check_stop``)."""
+        from tqdm import tqdm
+
+        from ..recording.rundir import write_status
+
+        sched, engine, vib = self.sched, self.engine, self.spec.vibration
+        write_status(self.run_dir, "running", device=self.device, phase="vibrating")
+        tty = sys.stderr.isatty()  # in a pipe or a log file: a line every 30 s, not one per sample
+        bar = tqdm(total=sched.total, initial=self.k0, unit="sample", disable=self.args.quiet, file=sys.stderr,
+                   mininterval=0.1 if tty else 30.0, maxinterval=10.0 if tty else 60.0,
+                   bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} samples [{elapsed}<{remaining}] {postfix}")
+        t_wall, s_wall = time.perf_counter(), engine.steps
+        try:
+            with self.signals.deferred():
+                self.check_stop(self.k0)
+                for k in range(self.k0 + 1, sched.total + 1):
+                    self.sample(k)
+                    rate = (engine.steps - s_wall) / max(time.perf_counter() - t_wall, 1e-9)
+                    bar.set_postfix_str(f"period {k / sched.samples_per_period:.2f}/{vib.periods:g}, "
+                                        f"t = {engine.time:.4f} s, {rate:.0f} steps/s, "
+                                        f"rise {self.obs['capillary_rise'] * 1e3:.2f} mm")
+                    bar.update(1)
+                    if k < sched.total:
+                        self.check_stop(k)
+        finally:
+            bar.close()
+
+    def finish(self) -> None:
+        """status.json complete, and the summary: where the outputs are, the final
+        period-mean rise, the wall time, what to run next."""
+        from ..recording.rundir import write_status
+
+        write_status(self.run_dir, "complete", device=self.device, steps=self.engine.steps,
+                     simulated_time=self.engine.time, regime=self.spec.regime())
+        per = self.sched.samples_per_period
+        periods = self.sched.total / per
+        rise = float(np.mean(self.files["timeseries"].read("capillary_rise")[-per:]))
+        wall = time.perf_counter() - self.t_start
+        self.log.event(f"complete: {periods:g} periods ({self.engine.steps} steps) in {wall / 60:.1f} min wall time; "
+                       f"mean capillary rise over the {'last period' if periods >= 1 else 'run'} "
+                       f"{rise * 1e3:.2f} mm ({rise / (2 * self.consts.radius):.1f} d)")
+        self.log.event(f"outputs: {', '.join(sorted(p.name for p in self.run_dir.glob('*.nc')))} and run.log in "
+                       f"{self.run_dir}")
+        self.log.event(f"next: python -m analysis.report {self.run_dir} --out {self.run_dir / 'report'}")
+        self.log.close()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
