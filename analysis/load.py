@@ -41,7 +41,7 @@ class Run:
         path = self.path / "walls.json"
         if path.exists():
             return json.loads(path.read_text())["walls"]
-        from taichi_dem.experiment.system import wall_outlines
+        from taichi_dem.experiment.silo import wall_outlines  # no Taichi
         from taichi_dem.model.spec import RunSpec
 
         return wall_outlines(RunSpec.model_validate(self.spec))

@@ -13,7 +13,7 @@ from types import SimpleNamespace
 import numpy as np
 import xarray as xr
 
-from taichi_dem.drive import Drive  # pure Python: no Taichi
+from taichi_dem.model.drive import Drive  # pure Python: no Taichi
 
 PHASES = ("lowest", "mid_rising", "top")
 

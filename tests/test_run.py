@@ -12,7 +12,7 @@ import xarray as xr
 
 from taichi_dem.apps.schema import schema_text
 from taichi_dem.experiment.filling import cache_key
-from taichi_dem.experiment.system import Geometry, walls
+from taichi_dem.experiment.system import Geometry, domain, walls
 from taichi_dem.model.constants import derive
 from taichi_dem.model.spec import load_spec
 from taichi_dem.recording import variables
@@ -85,7 +85,7 @@ def test_controls_are_toggles_of_the_same_system():
             assert (tube.mu_s, tube.mu_r) == (c.mu_s_pw, c.mu_r_pw)
         else:
             assert len(ws) == 2  # bottom and tube; no side wall
-            assert Geometry.of(spec).domain(6e-4).periodic == (True, True, False)
+            assert domain(Geometry.of(spec), 6e-4).periodic == (True, True, False)
 
 
 def test_filling_levels_both_surfaces(tiny_run):

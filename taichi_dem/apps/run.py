@@ -371,7 +371,8 @@ class VibratedRun:
         self.t_start = time.perf_counter()
 
     def prepare(self) -> None:
-        from ..experiment.system import Geometry, build_engine, wall_outlines
+        from ..experiment.silo import wall_outlines
+        from ..experiment.system import Geometry, build_engine
         from ..model.constants import derive
         from ..model.drive import Drive
         from ..recording.contact_network import ContactNetwork
@@ -444,7 +445,7 @@ class VibratedRun:
         checkpoint dropped) on a resume or an extension, which first checks that each is
         there, readable and reaches the checkpoint (atomic.DamagedFile if not). ``entry``:
         this event's line of history.jsonl."""
-        from ..experiment.system import wall_outlines
+        from ..experiment.silo import wall_outlines
         from ..recording.atomic import DamagedFile
         from ..recording.field_grid import __doc__ as fields_doc
         from ..recording.observables import __doc__ as observables_doc

@@ -19,7 +19,7 @@ from .state import ParticleState
 from .types import clear, load, real
 from .walls import Wall, check_kind
 
-Friction = ti.types.struct(mu_s=ti.f64, mu_r=ti.f64)
+PairFriction = ti.types.struct(mu_s=ti.f64, mu_r=ti.f64)  # the particle-particle coefficients on the device
 
 
 class Engine:
@@ -66,7 +66,7 @@ class Engine:
         self.n_walls = len(walls)
         self.walls = Wall.field(shape=max(1, self.n_walls))
         self.wall_history = ti.Vector.field(self.law.history_width, self.law.real, (n, max(1, self.n_walls)))
-        self.pp_friction = Friction.field(shape=())
+        self.pp_friction = PairFriction.field(shape=())
         self._omegas, self.clock = {}, Drive()  # each wall's drive frequency; the one drive clock
         self.forces = ForceField(self.state, self.nlist, self.walls, self.wall_kinds, self.law,
                                  self.pp_friction, self.wall_history)

@@ -70,13 +70,3 @@ class Geometry:
         if volume <= below:
             return self.bottom + volume / side
         return self.tube_z_lo - c + (volume - below) / (side - wall)
-
-    def domain(self, diameter: float):
-        """The engine's box: the silo (or periodic cell) with a margin of one diameter."""
-        from ..engine.domain import Domain  # Taichi only when an engine is built
-
-        if self.periodic:
-            h = self.half_width
-            return Domain((-h, -h, self.bottom - diameter), (h, h, self.top), (True, True, False))
-        h = self.silo_radius + diameter
-        return Domain((-h, -h, self.bottom - diameter), (h, h, self.top))

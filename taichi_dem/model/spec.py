@@ -33,7 +33,6 @@ def max_profile_bins(geo: Geometry, d: float) -> int:
     """Radial-profile bins of at least one diameter across the disc centres reach, r <= r_in - d/2."""
     return max(1, int((geo.tube_r_in - 0.5 * d) // d))
 
-Positive = Field(gt=0)
 SCHEMA_KEY = "$schema"  # an entry's top level may name its JSON Schema (for editors); not part of the spec
 
 
