@@ -3,12 +3,13 @@
     python benchmarks/slp_check.py [--n 20000] [--group 4] [--steps 300] [--rounds 3] [--threads 2]
                                    [--precision float64|mixed]
 
-The half list's pair loop (forces.py ``_slab_pairs``) walks each particle's slots one at a
-time. The variant walks them in groups of ``--group`` slots, each group unrolled at compile
-time (``ti.static``) into straight-line code, so that LLVM's SLP vectorizer may pack the
-group's independent pair computations into vector instructions. Both run in one process on
-the same settled bed (benchmarks/throughput.py), alternating, and must give the same
-forces (each pair's arithmetic is unchanged; only the loop's shape differs). Prints the
+The half list's pair loop (taichi_dem/engine/forces.py ``slab_pairs``, the method meant to be
+replaced) walks each particle's slots one at a time. The variant walks them in groups of
+``--group`` slots, each group unrolled at compile time (``ti.static``) into straight-line
+code, so that LLVM's SLP vectorizer may pack the group's independent pair computations into
+vector instructions. Both run in one process on the same settled bed
+(benchmarks/throughput.py), alternating, and must give the same forces (each pair's
+arithmetic is unchanged; only the loop's shape differs). Prints the
 median steps/s of each and their ratio.
 """
 
@@ -32,9 +33,9 @@ def grouped_force_field(group: int):
     @ti.data_oriented
     class GroupedForceField(ForceField):
         @ti.func
-        def _slab_pairs(self, slab, dt, inv_dt):
+        def slab_pairs(self, slab, dt, inv_dt):
             f, t = ti.static(self.state.f, self.state.t)
-            first, last = self._slab_range(slab)
+            first, last = self.slab_range(slab)
             for k in range(first, last):
                 i = self.nlist.cell_particles[k]
                 force, torque = self.vec(0.0), self.vec(0.0)
@@ -43,7 +44,7 @@ def grouped_force_field(group: int):
                     for u in ti.static(range(group)):
                         s = g * group + u
                         if s < n:
-                            j, f_i, t_i, t_j = self._pair(i, s, dt, inv_dt)
+                            j, f_i, t_i, t_j = self.pair_force(i, s, dt, inv_dt)
                             force += f_i
                             torque += t_i
                             f[j] = ti.cast(f[j] - f_i, self.state.real)

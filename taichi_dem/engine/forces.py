@@ -144,7 +144,7 @@ class ForceField:
         return j, sign, touching, en, fn, ft, mr, xi
 
     @ti.func
-    def _pair(self, i, s, dt, inv_dt):
+    def pair_force(self, i, s, dt, inv_dt):
         """Contact of particle i's slot s: updates its history and returns (partner j, force
         on i, torque on i, torque on j) in the law's type; the force on j is minus that on i."""
         radius, history = ti.static(self.state.radius, self.nlist.history)
@@ -173,7 +173,7 @@ class ForceField:
         for i in range(self.state.n):
             force, torque = self._body(i, dt, inv_dt)
             for s in range(self.nlist.count[i]):
-                _j, f_i, t_i, _t_j = self._pair(i, s, dt, inv_dt)
+                _j, f_i, t_i, _t_j = self.pair_force(i, s, dt, inv_dt)
                 force += f_i
                 torque += t_i
             self.state.f[i] = ti.cast(force, self.state.real)
@@ -200,20 +200,22 @@ class ForceField:
         return k
 
     @ti.func
-    def _slab_range(self, slab):
+    def slab_range(self, slab):
         nl = self.nlist
         return nl.cell_start[slab * nl.slab_cells], nl.cell_start[(slab + 1) * nl.slab_cells]
 
     @ti.func
-    def _slab_pairs(self, slab, dt, inv_dt):
-        """Every pair owned by the particles of ``slab``, added to both partners."""
+    def slab_pairs(self, slab, dt, inv_dt):
+        """Every pair owned by the particles of ``slab``, added to both partners: the half list's
+        pair loop, public so that a variant of the loop's shape replaces this method alone
+        (benchmarks/slp_check.py), with ``slab_range`` and ``pair_force`` as its parts."""
         f, t = ti.static(self.state.f, self.state.t)
-        first, last = self._slab_range(slab)
+        first, last = self.slab_range(slab)
         for k in range(first, last):
             i = self.nlist.cell_particles[k]
             force, torque = self.vec(0.0), self.vec(0.0)
             for s in range(self.nlist.count[i]):
-                j, f_i, t_i, t_j = self._pair(i, s, dt, inv_dt)
+                j, f_i, t_i, t_j = self.pair_force(i, s, dt, inv_dt)
                 force += f_i
                 torque += t_i
                 f[j] = ti.cast(f[j] - f_i, self.state.real)  # plain load and store: no other slab writes j now
@@ -231,14 +233,14 @@ class ForceField:
             k = self._phase_slab(q, count)
             if k >= 0:
                 slab = 2 * k
-                first, _ = self._slab_range(slab)
-                _, last = self._slab_range(ti.min(slab + 1, self.nlist.n_slabs - 1))
+                first, _ = self.slab_range(slab)
+                _, last = self.slab_range(ti.min(slab + 1, self.nlist.n_slabs - 1))
                 for m in range(first, last):
                     i = self.nlist.cell_particles[m]
                     force, torque = self._body(i, dt, inv_dt)
                     self.state.f[i] = ti.cast(force, self.state.real)
                     self.state.t[i] = ti.cast(torque, self.state.real)
-                self._slab_pairs(slab, dt, inv_dt)
+                self.slab_pairs(slab, dt, inv_dt)
 
     @ti.func
     def _odd_phase(self, dt, inv_dt):
@@ -248,5 +250,5 @@ class ForceField:
         for q in range(-(-count // self.threads) * self.threads * CPU_BLOCK):
             k = self._phase_slab(q, count)
             if k >= 0:
-                self._slab_pairs(2 * k + 1, dt, inv_dt)
+                self.slab_pairs(2 * k + 1, dt, inv_dt)
 

@@ -5,7 +5,11 @@ difference found by crosscheck.py (docs/CROSSCHECK.md).
 The run uses a copy of taichi_dem at the commit that produced the reference run (read from
 the run's versions.json and extracted with ``git archive`` into a scratch folder), so the
 working tree, which others are editing, is neither used nor touched. The variant is applied
-by replacing ``contact_force`` in the copy's ``forces`` module before any kernel compiles:
+by replacing ``contact_force`` in the copy's ``forces`` module before any kernel compiles.
+The names patched are those of the reference run's code, the flat layout before commit
+9812687 (``taichi_dem.forces.contact_force``, ``taichi_dem.filling.fill``,
+``taichi_dem.run.main``), not the working tree's; for a run made by later code this script
+does not apply (the variant would be a contact sub-model there):
 
     --slip lammps   Coulomb slip as LAMMPS's tangential mindlin / Luding's rule: after the
                     cap the spring holds the capped force MINUS the damping term,
@@ -18,7 +22,7 @@ by replacing ``contact_force`` in the copy's ``forces`` module before any kernel
 
 The settled packing is taken from a private copy of the filling cache, so both variants
 start from the reference run's state, bit for bit. The run goes through the copy's own
-``taichi_dem.apps.run``, so its output files have the reference run's layout.
+``taichi_dem.run``, so its output files have the reference run's layout.
 
 Example::
 
@@ -49,8 +53,8 @@ def prepare_code(commit: str, where: Path) -> Path:
 def patch_slip_lammps() -> None:
     import taichi as ti
 
-    import taichi_dem.engine.contact_law as cl
-    import taichi_dem.engine.forces as forces
+    import taichi_dem.contact_law as cl
+    import taichi_dem.forces as forces
 
     vec3, tangent_history = cl.vec3, cl.tangent_history
 
@@ -90,14 +94,14 @@ def patch_slip_lammps() -> None:
 def patch_start_state(npz: str) -> None:
     """Start the vibration from the positions and velocities in ``npz`` (x, v, w; e.g. the
     state LAMMPS settled into) with all contact history empty, instead of the filling
-    cache: what taichi_dem/experiment/filling.py's fill() does after its settling, without settling."""
+    cache: what taichi_dem/filling.py's fill() does after its settling, without settling."""
     import numpy as np
 
-    import taichi_dem.experiment.filling as filling
+    import taichi_dem.filling as filling
 
     def fill(spec, cache_dir=None, progress=None):
-        from taichi_dem.experiment.system import Geometry, build_engine
-        from taichi_dem.model.constants import derive
+        from taichi_dem.constants import derive
+        from taichi_dem.system import Geometry, build_engine
         with np.load(npz) as d:
             x, v, w = d["x"], d["v"], d["w"]
         consts = derive(spec)
@@ -121,7 +125,7 @@ def main() -> None:
     ap.add_argument("--scratch", default="/tmp/crosscheck_taichi_code")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                    help="spec overrides passed on to taichi_dem.apps.run (e.g. output.snapshot_every_periods=0.02)")
+                    help="spec overrides passed on to taichi_dem.run (e.g. output.snapshot_every_periods=0.02)")
     ap.add_argument("--state", default=None,
                     help="start from this npz (x, v, w) with empty contact history instead of the fill cache")
     args = ap.parse_args()
@@ -141,7 +145,7 @@ def main() -> None:
         patch_slip_lammps()
     if args.state:
         patch_start_state(args.state)
-    from taichi_dem.apps.run import main as run_main
+    from taichi_dem.run import main as run_main
     extra = [a for kv in args.overrides for a in ("--set", kv)]
     sys.exit(run_main([str(ref / "spec.json"), "--out", args.out, "--threads", str(args.threads),
                        "--cache", str(cache), *extra]))
