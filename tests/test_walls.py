@@ -185,10 +185,13 @@ def test_a_wall_of_an_unregistered_kind_is_refused_when_the_engine_is_built(pape
 
 
 def test_every_wall_kind_brings_contact_and_outline():
-    from taichi_dem.engine.walls import WALL_KINDS
+    """Each registered kind has its data (model/wall_shapes.py) and its device contact
+    (engine/walls.py CONTACTS) under the same code, and no contact lacks its kind."""
+    from taichi_dem.engine.walls import CONTACTS, WALL_KINDS
 
-    for cls in WALL_KINDS.values():
-        assert callable(cls.contact) and callable(cls.outline) and callable(cls.as_struct)
+    assert set(CONTACTS) == set(WALL_KINDS)
+    for code, cls in WALL_KINDS.items():
+        assert cls.kind == code and callable(CONTACTS[code]) and callable(cls.outline) and callable(cls.as_struct)
     tube = AnnulusWall((0.0, 0.0), R_IN, R_OUT, Z_LO, Z_HI, 0.5, 0.1)
     rects = tube.outline(0.01)
     assert len(rects) == 2 and {round(abs(x), 9) for x, _ in rects[1]} == {round(R_IN, 9), round(R_OUT, 9)}

@@ -92,7 +92,7 @@ def check_kind(wall) -> int:
     kind = getattr(wall, "kind", None)
     if kind not in WALL_KINDS or not isinstance(wall, WALL_KINDS[kind]) or kind not in CONTACTS:
         raise ValueError(f"{type(wall).__name__}: not a registered wall kind "
-                         f"(taichi_dem.engine.walls.WALL_KINDS: {', '.join(c.__name__ for c in WALL_KINDS.values())})")
+                         f"(taichi_dem.model.wall_shapes.WALL_KINDS: {', '.join(c.__name__ for c in WALL_KINDS.values())})")
     return kind
 
 
