@@ -91,8 +91,9 @@ def check_kind(wall) -> int:
     """The kind code of ``wall``, raising ValueError if no wall class is registered for it."""
     kind = getattr(wall, "kind", None)
     if kind not in WALL_KINDS or not isinstance(wall, WALL_KINDS[kind]) or kind not in CONTACTS:
-        raise ValueError(f"{type(wall).__name__}: not a registered wall kind "
-                         f"(taichi_dem.model.wall_shapes.WALL_KINDS: {', '.join(c.__name__ for c in WALL_KINDS.values())})")
+        known = ", ".join(c.__name__ for c in WALL_KINDS.values())
+        raise ValueError(f"{type(wall).__name__}: not a registered wall kind (taichi_dem.model.wall_shapes.WALL_KINDS: "
+                         f"{known})")
     return kind
 
 
