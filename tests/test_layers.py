@@ -135,3 +135,20 @@ def test_analysis_reads_an_old_run_without_taichi():
             "assert [w['moves'] for w in walls] == [False, False, True]\n")
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
+
+
+def test_public_api_at_the_top_and_import_stays_light():
+    """``import taichi_dem`` loads neither Taichi nor pydantic; the four names load on use."""
+    code = ("import sys, taichi_dem\n"
+            "assert 'taichi' not in sys.modules and 'pydantic' not in sys.modules, 'heavy import'\n"
+            "from taichi_dem import load_spec, RunSpec\n"
+            "assert 'taichi' not in sys.modules\n"
+            "spec = load_spec('registry/quick/quick_baseline.json', ['vibration.periods=1'])\n"
+            "assert isinstance(spec, RunSpec) and spec.vibration.periods == 1\n"
+            "from taichi_dem import Engine, run\n"
+            "from taichi_dem.apps.run import run as app_run\n"
+            "from taichi_dem.engine.core import Engine as core_engine\n"
+            "assert run is app_run and Engine is core_engine\n"
+            "assert run('registry/quick/quick_baseline.json', overrides=['vibration.periods=-1']) == 2\n")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
