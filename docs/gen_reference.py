@@ -29,18 +29,20 @@ import check_links  # noqa: E402  (docs/check_links.py, beside this file)
 # The modules of the API reference: page (api/<page>.md) -> (title, modules), and the module of
 # the spec's pydantic models that the spec reference names. The one place that names modules:
 # after a module moves, change its dotted path here.
-SPEC_MODULE = "taichi_dem.spec"
+SPEC_MODULE = "taichi_dem.model.spec"
 API_MODULES: dict[str, tuple[str, list[str]]] = {
     "taichi_dem": ("taichi_dem: the package and its commands", [
         "taichi_dem",
-        "taichi_dem.spec",
-        "taichi_dem.engine",
-        "taichi_dem.run",
-        "taichi_dem.collide",
-        "taichi_dem.sweep",
-        "taichi_dem.sweep_spec",
-        "taichi_dem.variables",
-        "taichi_dem.schema",
+        "taichi_dem.model.spec",
+        "taichi_dem.engine.core",
+        "taichi_dem.apps.run",
+        "taichi_dem.apps.collide",
+        "taichi_dem.apps.sweep",
+        "taichi_dem.apps.sweep_spec",
+        "taichi_dem.apps.catalog",
+        "taichi_dem.apps.cost",
+        "taichi_dem.recording.variables",
+        "taichi_dem.apps.schema",
     ]),
     "analysis": ("analysis: reading and analysing run directories", [
         "analysis",

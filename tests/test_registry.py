@@ -7,8 +7,8 @@ import sys
 
 import pytest
 
-from taichi_dem import catalog, cost
-from taichi_dem.spec import SpecError, load_spec
+from taichi_dem.apps import catalog, cost
+from taichi_dem.model.spec import SpecError, load_spec
 
 from conftest import ROOT, TINY
 

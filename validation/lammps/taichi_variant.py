@@ -5,7 +5,11 @@ difference found by crosscheck.py (docs/CROSSCHECK.md).
 The run uses a copy of taichi_dem at the commit that produced the reference run (read from
 the run's versions.json and extracted with ``git archive`` into a scratch folder), so the
 working tree, which others are editing, is neither used nor touched. The variant is applied
-by replacing ``contact_force`` in the copy's ``forces`` module before any kernel compiles:
+by replacing ``contact_force`` in the copy's ``forces`` module before any kernel compiles.
+The names patched are those of the reference run's code, the flat layout before commit
+9812687 (``taichi_dem.forces.contact_force``, ``taichi_dem.filling.fill``,
+``taichi_dem.run.main``), not the working tree's; for a run made by later code this script
+does not apply (the variant would be a contact sub-model there):
 
     --slip lammps   Coulomb slip as LAMMPS's tangential mindlin / Luding's rule: after the
                     cap the spring holds the capped force MINUS the damping term,

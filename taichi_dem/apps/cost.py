@@ -17,8 +17,8 @@ import platform
 from dataclasses import dataclass
 from pathlib import Path
 
-from .constants import derive
-from .variables import OPTIONAL, of_file
+from ..model.constants import derive
+from ..recording.variables import OPTIONAL, of_file
 
 RATES = "rates.json"
 DAY = 86400.0
@@ -57,7 +57,7 @@ class Plan:
 def slots_per_particle(arch: str) -> int:
     """Contact slots per particle of the engine's neighbour list by default: a half list on
     the CPU, a full one on a GPU (Engine.DEFAULT_CAPACITY)."""
-    from .engine import Engine
+    from ..engine.core import Engine
 
     return Engine.DEFAULT_CAPACITY[arch == "cpu"]
 
@@ -111,7 +111,7 @@ def record_rate(cache_dir: Path, key: dict, particles: int, steps: int, seconds:
     """Append one complete run's rates to ``rates.json`` (atomically; the last 200 kept)."""
     if steps <= 0 or seconds <= 0:
         return
-    from .atomic import write_text
+    from ..recording.atomic import write_text
 
     rec = {**key, "particles": particles, "particle_steps_per_s": particles * steps / seconds}
     if pour_seconds:
@@ -177,7 +177,7 @@ def size(n: int | None) -> str:
 
 def packing_cached(spec, cache_dir: Path) -> bool:
     """Whether the filling cache already holds this spec's packing (no pour to pay)."""
-    from .filling import cache_key
+    from ..experiment.filling import cache_key
 
     return (Path(cache_dir) / f"fill-{cache_key(spec)}.npz").exists()
 

@@ -6,14 +6,14 @@ import json
 import sys
 from pathlib import Path
 
+from ..model.spec import SpecError, validate_spec
 from .catalog import copy, entries, find
 from .cli import EXIT_BAD_INPUT, fail, make_parser
-from .spec import SpecError, validate_spec
 
 
 def parse(argv):
     p = make_parser(
-        "taichi_dem.registry_command", "registry",
+        "taichi_dem.apps.registry_command", "registry",
         "The registry of run specs inside the package (taichi_dem/registry/): list the entries\n"
         "with their particles, periods and estimated wall time on this machine; show one;\n"
         "copy one to a file of your own, its $schema pointing at the packaged schema.",
@@ -36,8 +36,8 @@ def parse(argv):
 
 def listing(threads, cache) -> str:
     """The entries as a table: name, particles, periods, steps, estimated wall time."""
+    from ..experiment.filling import default_cache_dir
     from .cost import Plan, duration, estimate, machine_key, packing_cached
-    from .filling import default_cache_dir
 
     cache = Path(cache or default_cache_dir())
     rows = [("name", "file", "particles", "periods", "steps", "estimate", "description")]

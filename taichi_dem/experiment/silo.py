@@ -1,20 +1,19 @@
-"""The granular-capillarity system of a spec: silo, tube, domain and engine (docs/MODEL.md §5).
+"""The walls of the silo-tube system of a spec (docs/MODEL.md §5), as data: no Taichi, so that
+the analysis draws them for any run (analysis/load.py) without an engine.
 
 Walls, in order: the silo bottom (plane), the silo side (cylinder; absent with
 ``controls.periodic_lateral``, where x and y wrap on a square of the silo's area), the tube
-(solid annulus, vibrated by taichi_dem/drive.py). ``controls.frictionless_silo`` sets sliding
+(solid annulus, vibrated by taichi_dem/model/drive.py). ``controls.frictionless_silo`` sets sliding
 and rolling friction of the side wall, the floor or both to zero when the vibration starts
 (or, with ``controls.frictionless_fill``, while the bed is poured too); the tube keeps the
 particle-wall coefficients, except in the null control (``all``: every wall frictionless).
 """
 
-from .constants import Constants, derive
-from .contact_law import ContactLaw
-from .drive import Drive
-from .engine import Engine
-from .geometry import Geometry
-from .spec import RunSpec
-from .walls import AnnulusWall, CylinderWall, PlaneWall
+from ..model.constants import Constants, derive
+from ..model.drive import Drive
+from ..model.geometry import Geometry
+from ..model.spec import RunSpec
+from ..model.wall_shapes import AnnulusWall, CylinderWall, PlaneWall
 
 
 def walls(spec: RunSpec, consts: Constants, geo: Geometry, vibrating: bool) -> list:
@@ -34,26 +33,9 @@ def walls(spec: RunSpec, consts: Constants, geo: Geometry, vibrating: bool) -> l
     return out
 
 
-def build_engine(spec: RunSpec, n: int | None = None, vibrating: bool = True,
-                 consts: Constants | None = None) -> Engine:
-    """An engine for ``n`` particles (default: the spec's count) in the spec's system."""
-    consts = consts or derive(spec)
-    geo = Geometry.of(spec)
-    d = spec.particles.diameter
-    return Engine(consts, n or spec.particles.count, geo.domain(d), walls(spec, consts, geo, vibrating),
-                  skin=spec.numerics.skin_fraction * d, capacity=spec.numerics.contact_capacity,
-                  law=ContactLaw.of(spec), precision=spec.numerics.precision)
-
-
-def set_vibration(engine: Engine, spec: RunSpec, consts: Constants, on: bool) -> None:
-    """Switch the tube's motion (and the silo's friction control) for the run proper."""
-    for k, wall in enumerate(walls(spec, consts, Geometry.of(spec), on)):
-        engine.set_wall(k, wall)
-
-
 def wall_outlines(spec: RunSpec) -> list[dict]:
     """The walls of the vibrated system as their classes draw themselves in the plane y = 0
-    (walls.py ``outline``; z None: open to the figure's edge): for figures and exports, written
+    (model/wall_shapes.py ``outline``; z None: open to the figure's edge): for figures and exports, written
     to the run directory as walls.json. ``moves`` marks the walls the drive moves (the tube)."""
     consts, geo = derive(spec), Geometry.of(spec)
     return [{"kind": type(w).__name__, "moves": isinstance(getattr(w, "drive", None), Drive)

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from importlib.resources import files
 from pathlib import Path
 
-from .spec import SpecError
+from ..model.spec import SpecError
 
 SCHEMA_NAME = "schema.json"
 
