@@ -79,7 +79,7 @@ def test_registry_page_lists_every_entry():
     for path in entries:
         data = json.loads(path.read_text())
         assert f"`{data['name']}`" in page, path
-        assert f"`{path.relative_to(ROOT).as_posix()}`" in page, path
+        assert f"`registry/{path.relative_to(gen.REGISTRY).as_posix()}`" in page, path
     assert "| `quick_baseline` | `registry/quick/quick_baseline.json` |" in page
     assert "| 5,000 | 3 |" in page  # quick_baseline's particles and periods
 

@@ -14,7 +14,7 @@ from conftest import ROOT, TINY
 
 
 def cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "taichi_dem.main", *args], cwd=cwd, capture_output=True,
+    return subprocess.run([sys.executable, "-m", "taichi_dem", *args], cwd=cwd, capture_output=True,
                           text=True, timeout=300)
 
 
