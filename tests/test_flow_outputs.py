@@ -43,9 +43,12 @@ def test_frames_are_the_snapshots_slab(tiny_run):
         ids = frames.slab_id.values[ends[k]:ends[k + 1]]
         inside = np.nonzero(np.abs(s.y.values) < half)[0]
         np.testing.assert_array_equal(np.sort(ids), inside)
-        for name in ("x", "z", "vz"):
-            np.testing.assert_array_equal(frames[f"slab_{name}"].values[ends[k]:ends[k + 1]],
-                                          s[name].values[ids].astype(np.float32))
+        for name in ("x", "z", "vz"):  # CF-packed int16: within half a step (and float32 rounding)
+            var = frames[f"slab_{name}"]
+            assert var.encoding["dtype"] == np.int16 and var.attrs["clipped_values"] == 0
+            step = float(var.encoding["scale_factor"])
+            error = np.abs(var.values[ends[k]:ends[k + 1]].astype(float) - s[name].values[ids])
+            assert error.max() <= 0.5 * step + 1e-6 * np.abs(s[name].values[ids]).max() + 1e-12, name
 
 
 def test_contacts_are_the_snapshots(tiny_run):

@@ -26,7 +26,7 @@ DAY = 86400.0
 # (3 float64 each), radius, mass, inertia, the wall history (3 x 3), the order and the count
 _PER_PARTICLE = 6 * 3 * 8 + 3 * 8 + 9 * 8 + 4 + 4
 _PER_SLOT = 4 + 3 * 8  # a contact slot: partner index and its history (3 float64)
-_DTYPE_BYTES = {"f8": 8, "i8": 8, "f4": 4, "i4": 4}
+_DTYPE_BYTES = {"f8": 8, "i8": 8, "f4": 4, "i4": 4, "i2": 2}
 _CHUNK_MIN, _HEADER = 8192, 16384  # NetCDF-4/HDF5: a variable's first chunk, the file's metadata
 
 

@@ -509,7 +509,7 @@ class VibratedRun:
                                       f"the checkpoint at sample {k0} follows")
         sizes = {"tracer": self.tracers.size, "r2": self.bins, "particle": self.engine.n,
                  **({"r": grid.nr, "z": grid.nz[0], "z_tube": grid.nz[1]} if grid else {})}
-        self.files = files = open_outputs(self.run_dir, names, sizes, attrs)
+        self.files = files = open_outputs(self.run_dir, names, sizes, attrs, self.packed_ranges())
         if not resumed:
             files["tracers"].write_static(tracer=np.arange(self.tracers.size), **self.tracers.static())
             files["profiles"].write_static(r2=self.observer.r2_centres)
@@ -563,6 +563,14 @@ class VibratedRun:
                                           wall_contacts=len(net["wall_particle"]), **net,
                                           **{f"{name}_{c}": val[:, k] for name, val in vectors.items()
                                              for k, c in enumerate("xyz")})
+
+    def packed_ranges(self) -> dict:
+        """The ranges of the CF-packed frame variables (variables.PACKED): x within the lateral
+        reach, z within the domain, v_z within ten times the tube's peak speed."""
+        geo, vib = self.geo, self.spec.vibration
+        reach, v_max = geo.lateral_reach, 10.0 * vib.amplitude * 2.0 * math.pi * vib.frequency
+        return {("frames", "slab_x"): (-reach, reach), ("frames", "slab_z"): (geo.bottom, geo.top),
+                ("frames", "slab_vz"): (-v_max, v_max)}
 
     def frame(self) -> None:
         """An animation frame: the slab's particles now."""

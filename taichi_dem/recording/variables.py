@@ -36,6 +36,12 @@ COMPRESSED = {"fields", "frames", "contacts"}
 # records' lengths in a count variable on the record dimension with sample_dimension = it
 # file -> its own global attributes (CF discrete sampling geometry of the tracers)
 FILE_ATTRS = {"tracers": {"featureType": "trajectory"}}
+# variables stored CF-packed (int16 with scale_factor and add_offset, read back as float32 by
+# xarray and netCDF4): (file, variable) -> what sets its range, which the run gives at open
+PACKED = {("frames", "slab_x"): "the lateral reach: |x| <= silo radius or half the periodic cell",
+          ("frames", "slab_z"): "the domain: silo.bottom <= z <= silo.bottom + silo.height",
+          ("frames", "slab_vz"): "|v_z| <= 10 A w, the tube's peak speed ten times (faster values are clipped "
+                                 "and counted in the variable's clipped_values)"}
 # (file, variable) -> attributes beyond units and long_name
 VARIABLE_ATTRS = {("tracers", "tracer"): {"cf_role": "trajectory_id"},
                   ("frames", "slab_particles"): {"sample_dimension": "slab"},
@@ -48,7 +54,7 @@ class Variable:
     file: str
     name: str
     dims: tuple
-    dtype: str  # "f8", "i8", "f4" or "i4"
+    dtype: str  # "f8", "i8", "f4", "i4", or "i2" (CF-packed: PACKED)
     units: str
     long_name: str
     source: str  # how it is computed: "device" (a reduction or gather on the device) or "host"
@@ -135,9 +141,9 @@ VARIABLES = (
         ("slab_particles", ("frame",), "i8", "1", "particles in the slab in the frame (its run of the slab dimension)",
          "device"),
         ("slab_id", ("slab",), "i4", "1", "particle index", "device"),
-        ("slab_x", ("slab",), "f4", "m", "x position", "device"),
-        ("slab_z", ("slab",), "f4", "m", "z position", "device"),
-        ("slab_vz", ("slab",), "f4", "m s-1", "z velocity", "device"),
+        ("slab_x", ("slab",), "i2", "m", "x position", "device"),
+        ("slab_z", ("slab",), "i2", "m", "z position", "device"),
+        ("slab_vz", ("slab",), "i2", "m s-1", "z velocity", "device"),
     ])
     + _vars("contacts", [
         ("snapshot", ("snapshot",), "i8", "1", "snapshot number (as in snapshots.nc)", "host"),
