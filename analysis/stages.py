@@ -14,8 +14,10 @@ noise of the period-to-period kind), else periodic. z = 3 is near the two-sided 
 of Student's t with the residual's 3 degrees of freedom (noise that offsets whole periods,
 in the default window of 6 periods). A stage must last: a period-doubling window counts
 only when the disjoint window right after it or right before it (``window`` periods away)
-is period-doubling too. The first ``inertial_periods`` are the inertial stage; stages
-after the steady-state time are terminal. A boundary between kinds is known to ± window/2
+is period-doubling too; where the run holds neither (shorter than two windows around it),
+persistence cannot be tested and the window's own kind stands (not "periodic" by default).
+The first ``inertial_periods`` are the inertial stage; stages after the steady-state time
+are terminal. A boundary between kinds is known to ± window/2
 periods (a window that holds the switch may take either kind). The spectral powers P(f),
 P(f/2) of the window (Eq. 25) are reported beside, not used.
 """
@@ -97,13 +99,14 @@ def window_kinds(da: xr.DataArray, period: float, window: int = 6, tol: float = 
 def persistent_kinds(wins, window: int) -> list[str]:
     """The kind of each window (from ``window_kinds``, advancing by one period) once a
     stage is asked to last: period-doubling only if the disjoint window ``window`` periods
-    later or earlier is period-doubling too."""
+    later or earlier is period-doubling too; a window with neither in the run keeps its own
+    kind (its persistence cannot be tested)."""
     doubling = [w["kind"] == "period-doubling" for w in wins]
     out = []
     for k, flag in enumerate(doubling):
-        after = k + window < len(wins) and doubling[k + window]
-        before = k - window >= 0 and doubling[k - window]
-        out.append("period-doubling" if flag and (after or before) else "periodic")
+        partners = [doubling[j] for j in (k - window, k + window) if 0 <= j < len(wins)]
+        lasting = flag and (any(partners) or not partners)
+        out.append("period-doubling" if lasting else "periodic")
     return out
 
 

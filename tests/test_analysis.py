@@ -198,6 +198,17 @@ def test_periodic_series_has_no_doubling_and_a_doubled_one_its_exact_odd_even_di
     assert {w["kind"] for w in an.window_kinds(series(t, doubled), T, tol=2 * b)} == {"periodic"}  # below tol
 
 
+def test_a_doubling_too_short_to_test_its_persistence_keeps_its_kind():
+    """8 periods, windows of 6: no window has a disjoint partner in the run, so persistence
+    cannot be tested; a clear alternation is period-doubling, not periodic by default."""
+    t = np.arange(0, 8 * T + 1e-12, T / S)
+    doubled = 1e-3 * np.sin(2 * np.pi * t / T) + 5e-4 * np.sin(np.pi * t / T) + 2e-4 * t / T
+    assert {w["lasting_kind"] for w in an.window_table(series(t, doubled), T)} == {"period-doubling"}
+    assert [s.name for s in an.detect_stages(series(t, doubled), T)] == ["inertial", "period-doubling rising"]
+    plain = 1e-3 * np.sin(2 * np.pi * t / T) + 2e-4 * t / T
+    assert [s.name for s in an.detect_stages(series(t, plain), T)] == ["inertial", "periodic rising"]
+
+
 def test_a_growing_noisy_staircase_is_not_period_doubling():
     """Grains entering by random amounts once a period: P(f/2) > P(f) in many windows, but
     the alternation is not consistent over the window, so no lasting doubling."""
