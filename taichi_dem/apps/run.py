@@ -481,7 +481,7 @@ class VibratedRun:
         from ..recording.field_grid import __doc__ as fields_doc
         from ..recording.observables import __doc__ as observables_doc
         from ..recording.rundir import REFERENCES, check_outputs, source_text
-        from ..recording.variables import FILES, OPTIONAL
+        from ..recording.variables import written
         from ..recording.writers import open_outputs
 
         resumed = entry["event"] != "start"
@@ -496,7 +496,7 @@ class VibratedRun:
                  "vibration_amplitude_m": vib.amplitude, "vibration_frequency_Hz": vib.frequency,
                  "gravity_m_s2": spec.gravity, "source": source_text(entry), "history": line,
                  "references": REFERENCES, **self.bed}
-        names = [f for f in FILES if f not in OPTIONAL or getattr(spec.output, OPTIONAL[f])]
+        names = written(spec.output)
         grid = self.fields
         if resumed:
             k0, ckpt, per = self.k0, self.ckpt, self.sched.samples_per_period

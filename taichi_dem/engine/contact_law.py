@@ -17,6 +17,18 @@ from .types import real as precision_type
 from .types import vector
 
 
+def history_layout(normal="hertz", damping="viscoelastic", tangential="history",
+                   rolling="constant_torque") -> dict:
+    """The per-contact history of the law of these sub-models, without building it (no Taichi
+    fields): ``parts``, each sub-model that keeps a history -> [its name, its width], in the
+    history's order, and ``width``, theirs together. A checkpoint records it
+    (recording/layout.py)."""
+    names = dict(normal=normal, damping=damping, tangential=tangential, rolling=rolling)
+    parts = {kind: [names[kind], len(MODELS[kind][names[kind]].history)] for kind in ("tangential", "rolling")
+             if names[kind] in MODELS[kind] and MODELS[kind][names[kind]].history}  # as ContactLaw's
+    return {"parts": parts, "width": sum(width for _, width in parts.values())}
+
+
 @ti.data_oriented
 class ContactLaw:
     """The law of a spec's ``contact`` section (sub-model names), with its parameter struct."""

@@ -42,6 +42,13 @@ PARTICLE_FIELDS = (
 )
 
 
+def record_layout() -> dict:
+    """The per-particle record as ``ParticleState.get`` gives it, hence as a checkpoint holds
+    it: name -> [width, dtype], in the record's order; float64 always (a float32 field's
+    values are widened exactly). A checkpoint records it (recording/layout.py)."""
+    return {f.name: [f.width, "f8"] for f in PARTICLE_FIELDS}
+
+
 @ti.data_oriented
 class ParticleState:
     """The fields of ``PARTICLE_FIELDS``, plus the memory order (``ids``, ``where``)."""

@@ -168,6 +168,12 @@ VARIABLES = (
 )
 
 
+def written(output) -> list:
+    """The files a run writes: those of every run, and the optional ones its ``output``
+    section (a spec's) asks for."""
+    return [f for f in FILES if f not in OPTIONAL or getattr(output, OPTIONAL[f])]
+
+
 def of_file(file: str) -> list:
     """The variables of one file, in the table's order."""
     return [v for v in VARIABLES if v.file == file]
