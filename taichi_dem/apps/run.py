@@ -207,12 +207,14 @@ def main(argv=None) -> int:
         try:
             lock, stale = lock_dir(run_dir, args.force, extend)
             ckpt = prepare_dir(run_dir, args.resume, args.force, extend, stale)
+            changes = {}
             if ckpt is not None:
-                spec = continued_spec(spec, run_dir, args)
+                spec, defaults = continued_spec(spec, run_dir, args)
+                changes = {"spec_defaults": defaults}
             lock.claim()
             with stdout_to_stderr():
                 return execute(spec, run_dir, "extend" if extend else "resume" if ckpt else "start", args,
-                               ckpt, stale, signals)
+                               ckpt, stale, signals, {k: v for k, v in changes.items() if v})
         except Interrupted as err:
             fail(f"interrupted by {err.name}", code=1)
         finally:
@@ -247,7 +249,11 @@ def cache_of(args) -> Path:
 
 def continued_spec(spec, run_dir: Path, args):
     """The spec of a resume (the run's own, exit 2 if it differs) or an extension (the run's,
-    with the new vibration.periods)."""
+    with the new vibration.periods), and the fields that the run's spec.json lacks (a run
+    made before they existed), which take their defaults (spec.with_defaults): {dotted
+    name: value}. A field the run's spec holds must be as the current spec has it."""
+    from ..model.spec import with_defaults
+
     extend = args.extend is not None
     flag = "--extend" if extend else "--resume"
     stored = stored_spec(run_dir, flag)
@@ -258,18 +264,26 @@ def continued_spec(spec, run_dir: Path, args):
         stored["vibration"]["periods"] = args.extend
         spec = spec.model_copy(update={"vibration": spec.vibration.model_copy(update={"periods": args.extend})})
     mine = spec.model_dump(mode="json")
+    defaults = {}
     if stored != mine:
-        changed = sorted(k for k in stored if stored[k] != mine.get(k))
+        try:
+            stored, defaults = with_defaults(stored)
+        except SpecError:
+            pass  # a field this version no longer knows: named as a section that differs
+    if stored != mine:
+        changed = sorted(k for k in stored.keys() | mine.keys() if stored.get(k) != mine.get(k))
         fail(f"{flag}: the spec differs from the one the run in {run_dir} started with "
              f"(sections: {', '.join(changed)}){'; only vibration.periods may change' if extend else ''}")
-    return spec
+    return spec, defaults
 
 
-def execute(spec, run_dir: Path, event: str, args, ckpt, stale, signals) -> int:
+def execute(spec, run_dir: Path, event: str, args, ckpt, stale, signals, changes: dict | None = None) -> int:
     """The run in named steps (``VibratedRun``), under the one error policy (``_failure``).
     ``event``: start, resume or extend (the last two continue from ``ckpt``, a
     rundir.Checkpoint); ``stale``: the record of a dead process whose lock was taken over;
-    ``signals``: the interrupt.Signals in force."""
+    ``signals``: the interrupt.Signals in force; ``changes``: what a continuation carries
+    over (``spec_defaults``: the fields the run's spec lacked), recorded in its history entry
+    and its log."""
     from ..engine import backend
     from ..recording.atomic import set_aside
     from ..recording.lock import describe
@@ -289,10 +303,14 @@ def execute(spec, run_dir: Path, event: str, args, ckpt, stale, signals) -> int:
         code, where = versions(), {"device": device, "device_name": backend.device_name()}
         if event == "start":
             write_json(run_dir / "versions.json", {**code, **where})
+        changes = changes or {}
         entry = append_history(run_dir, event, code, backend=device, device_name=where["device_name"],
-                               periods=spec.vibration.periods)
+                               periods=spec.vibration.periods, **changes)
         log.event(f"{event}: {spec.name} on {device} ({backend.device_name()}), {spec.vibration.periods:g} periods, "
                   f"into {run_dir}")
+        if changes.get("spec_defaults"):
+            log.event("fields the run's spec.json lacks (added since the run began) take their defaults: "
+                      + ", ".join(f"{k} = {v}" for k, v in changes["spec_defaults"].items()))
         write_status(run_dir, "running", device=device, phase="filling")
         if event == "start":
             from .cost import long_run_warning

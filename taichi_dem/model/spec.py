@@ -416,6 +416,28 @@ def validate_spec(data: dict, source: str = "spec", model: type[BaseModel] = Run
         raise SpecError(_format_validation(source, err)) from None
 
 
+def with_defaults(stored: dict, model: type[BaseModel] = RunSpec) -> tuple[dict, dict]:
+    """A run's stored spec (its spec.json, the dump of an earlier version perhaps) with each
+    field it lacks set to the default this version gives it, every field it holds as it is:
+    (the completed dump, {dotted name of each field added: its value}). Only an absent field
+    takes a default: a run made before the field existed ran as its default does. SpecError
+    if the stored spec is not one this version accepts (a field it no longer knows)."""
+    full = validate_spec(stored, "the run's spec.json", model).model_dump(mode="json")
+    added = {}
+
+    def complete(have: dict, default: dict, prefix: str) -> dict:
+        out = dict(have)
+        for key, value in default.items():
+            if key not in have:
+                out[key] = value
+                added[prefix + key] = value
+            elif isinstance(value, dict) and isinstance(have[key], dict):
+                out[key] = complete(have[key], value, f"{prefix}{key}.")
+        return out
+
+    return complete(stored, full, ""), added
+
+
 def read_json(path: str | Path) -> dict:
     """Read a JSON spec file, with SpecError for a missing file or malformed JSON."""
     path = Path(path)
