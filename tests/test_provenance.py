@@ -10,7 +10,7 @@ from test_run import read_all
 
 from taichi_dem.experiment import filling
 from taichi_dem.model.spec import load_spec
-from taichi_dem.recording.rundir import CHECKPOINT_FORMAT, read_history
+from taichi_dem.recording.rundir import OLDEST_FORMAT, read_history
 
 from conftest import PERIODS, TINY, run_cli
 
@@ -66,11 +66,11 @@ def test_a_checkpoint_of_another_format_is_refused(tiny_run, tmp_path):
     shutil.copytree(tiny_run, out)
     with np.load(out / "checkpoint.npz") as z:
         state = dict(z)
-    state["checkpoint_format"] = np.int64(CHECKPOINT_FORMAT - 1)
+    state["checkpoint_format"] = np.int64(OLDEST_FORMAT - 1)
     np.savez(out / "checkpoint.npz", **state)
     (out / "status.json").write_text(json.dumps({"state": "running"}))
     res = run_cli("--out", str(out), "--set", PERIODS, "--resume")
-    assert res.returncode == 2 and f"checkpoint format {CHECKPOINT_FORMAT - 1}" in res.stderr, res.stderr
+    assert res.returncode == 2 and f"checkpoint format {OLDEST_FORMAT - 1}" in res.stderr, res.stderr
     assert "Traceback" not in res.stderr
 
 

@@ -210,7 +210,7 @@ def main(argv=None) -> int:
             changes = {}
             if ckpt is not None:
                 spec, defaults = continued_spec(spec, run_dir, args)
-                changes = {"spec_defaults": defaults}
+                changes = {"spec_defaults": defaults, "layout_changes": checked_layout(spec, run_dir, ckpt, args)}
             lock.claim()
             with stdout_to_stderr():
                 return execute(spec, run_dir, "extend" if extend else "resume" if ckpt else "start", args,
@@ -277,13 +277,36 @@ def continued_spec(spec, run_dir: Path, args):
     return spec, defaults
 
 
+def checked_layout(spec, run_dir: Path, ckpt, args) -> list[str]:
+    """The layout of the checkpoint ``ckpt`` against this code's for ``spec``
+    (recording/layout.py): exit 2 naming what changed where this code cannot continue the
+    run; the changes it can continue across (an output variable added, a dtype the file's
+    own holds), for the history."""
+    from ..experiment.system import checkpoint_layout
+    from ..recording.layout import changes
+    from ..recording.rundir import CheckpointError, stored_layout
+
+    flag = "--extend" if args.extend is not None else "--resume"
+    try:
+        stored = stored_layout(ckpt, run_dir)
+    except CheckpointError as err:
+        fail(f"{flag}: {err}; start the run again with --force")
+    refused, accepted = changes(stored, checkpoint_layout(spec))
+    if refused:
+        made = str(ckpt.state.get("code_version", "an earlier version"))
+        fail(f"{flag}: {ckpt.path}: this code cannot continue the run from it, its layout (written by taichi_dem "
+             f"{made}) differs from this code's: {'; '.join(refused)}; continue the run with the code that wrote it "
+             f"(history.jsonl names its commit) or start it again with --force")
+    return accepted
+
+
 def execute(spec, run_dir: Path, event: str, args, ckpt, stale, signals, changes: dict | None = None) -> int:
     """The run in named steps (``VibratedRun``), under the one error policy (``_failure``).
     ``event``: start, resume or extend (the last two continue from ``ckpt``, a
     rundir.Checkpoint); ``stale``: the record of a dead process whose lock was taken over;
     ``signals``: the interrupt.Signals in force; ``changes``: what a continuation carries
-    over (``spec_defaults``: the fields the run's spec lacked), recorded in its history entry
-    and its log."""
+    over (``spec_defaults``: the fields the run's spec lacked, ``layout_changes``: the
+    checkpoint layout's accepted changes), recorded in its history entry and its log."""
     from ..engine import backend
     from ..recording.atomic import set_aside
     from ..recording.lock import describe
@@ -311,6 +334,8 @@ def execute(spec, run_dir: Path, event: str, args, ckpt, stale, signals, changes
         if changes.get("spec_defaults"):
             log.event("fields the run's spec.json lacks (added since the run began) take their defaults: "
                       + ", ".join(f"{k} = {v}" for k, v in changes["spec_defaults"].items()))
+        for change in changes.get("layout_changes", ()):
+            log.event(f"continued across a layout change: {change}")
         write_status(run_dir, "running", device=device, phase="filling")
         if event == "start":
             from .cost import long_run_warning
@@ -418,7 +443,7 @@ class VibratedRun:
 
     def prepare(self) -> None:
         from ..experiment.silo import wall_outlines
-        from ..experiment.system import Geometry, build_engine
+        from ..experiment.system import Geometry, build_engine, checkpoint_layout
         from ..model.constants import derive
         from ..model.drive import Drive
         from ..recording.contact_network import ContactNetwork
@@ -445,6 +470,7 @@ class VibratedRun:
         self.frames = FrameSlab(self.engine.n, 0.5 * out.frame_slab_diameters * d) if out.frames_per_period else None
         self.frame_every = out.samples_per_period // max(out.frames_per_period, 1)
         self.network = ContactNetwork(self.engine) if out.contacts_in_snapshots else None
+        self.layout = checkpoint_layout(spec)  # what each checkpoint records of its arrays and the outputs
 
     def start(self, cache) -> None:
         """Fill (or reuse the cached packing), switch the vibration on, take sample 0's
@@ -603,7 +629,7 @@ class VibratedRun:
                                        **(self.fields.state() if self.fields else {}),
                                        **self.tracers.state(), "sample": np.int64(k),
                                        "column_height": np.float64(self.obs["column_height"]),
-                                       "snapshots": np.int64(len(self.files["snapshots"]))})
+                                       "snapshots": np.int64(len(self.files["snapshots"]))}, self.layout)
         self.ckpt_bytes, self.k_ckpt = (self.run_dir / CHECKPOINT).stat().st_size, k
         self.log.note(f"checkpoint at sample {k} (period {k / self.sched.samples_per_period:g})")
 

@@ -9,6 +9,7 @@ from ..engine.domain import Domain
 from ..model.constants import Constants, derive
 from ..model.geometry import Geometry
 from ..model.spec import RunSpec
+from ..recording import layout
 from .silo import wall_outlines, walls  # noqa: F401  (wall_outlines: for the callers of system)
 
 
@@ -30,6 +31,13 @@ def build_engine(spec: RunSpec, n: int | None = None, vibrating: bool = True,
     return Engine(consts, n or spec.particles.count, domain(geo, d), walls(spec, consts, geo, vibrating),
                   skin=spec.numerics.skin_fraction * d, capacity=spec.numerics.contact_capacity,
                   law=ContactLaw.of(spec), precision=spec.numerics.precision)
+
+
+def checkpoint_layout(spec: RunSpec) -> dict:
+    """The layout that a checkpoint of a run of ``spec`` records (recording/layout.py): the
+    engine's per-particle record, its contact law's history with the system's walls, and the
+    variable table of the files the run writes."""
+    return layout.current(spec, [type(w).__name__ for w in walls(spec, derive(spec), Geometry.of(spec), True)])
 
 
 def set_vibration(engine: Engine, spec: RunSpec, consts: Constants, on: bool) -> None:

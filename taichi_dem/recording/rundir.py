@@ -14,6 +14,7 @@ import numpy as np
 
 from .. import __version__
 from .atomic import DamagedFile, read_arrays, save_arrays, verify, write_text
+from .layout import fingerprint, reconstructed, to_text
 from .lock import RUN_LOCK, holder_alive, read_holder
 
 STATUS = "status.json"
@@ -69,7 +70,12 @@ def write_status(run_dir: Path, state: str, **extra) -> None:
 
 
 HISTORY = "history.jsonl"
-CHECKPOINT_FORMAT = 3  # raise when the checkpoint's arrays change meaning; older ones are refused
+# The checkpoint's container: 4 is 3 with its layout recorded (layout.py), which tells this
+# code whether it can continue a run; a change of the arrays' layout needs no new format. A
+# format-3 checkpoint has its layout reconstructed; older ones are refused.
+CHECKPOINT_FORMAT = 4
+LAYOUT_SINCE = 4  # the first format that records its layout
+OLDEST_FORMAT = 3  # the oldest format a run continues from
 REFERENCES = ("Fan, Liu, Parteli & Poeschel (2017), EPJ Web of Conferences 140, 03003; Fan, Parteli & "
               "Poeschel (2017), Origin of granular capillarity revealed by particle-based simulations, "
               "Phys. Rev. Lett. 118, 218001, doi:10.1103/PhysRevLett.118.218001")
@@ -143,11 +149,31 @@ def has_checkpoint(run_dir: Path) -> bool:
     return (run_dir / CHECKPOINT).exists() or (run_dir / PREVIOUS).exists()
 
 
-def save_checkpoint(run_dir: Path, state: dict) -> None:
-    """The state, with the checkpoint format and the code version that wrote it, written
-    atomically with its checksum; the checkpoint it replaces becomes the previous one."""
+def save_checkpoint(run_dir: Path, state: dict, layout: dict) -> None:
+    """The state, with the checkpoint format, the code version that wrote it and its
+    ``layout`` (layout.py: the readable description as JSON, ``layout``, and its fingerprint,
+    ``layout_fingerprint``), written atomically with its checksum; the checkpoint it replaces
+    becomes the previous one."""
     save_arrays(run_dir / CHECKPOINT, {**state, "checkpoint_format": np.int64(CHECKPOINT_FORMAT),
-                                       "code_version": np.str_(__version__)}, previous=run_dir / PREVIOUS)
+                                       "code_version": np.str_(__version__), "layout": np.str_(to_text(layout)),
+                                       "layout_fingerprint": np.str_(fingerprint(layout))},
+                previous=run_dir / PREVIOUS)
+
+
+def stored_layout(ckpt: Checkpoint, run_dir: Path) -> dict:
+    """The layout of a checkpoint: the one it records, or (format 3) the one reconstructed
+    from its arrays and the run's files (layout.reconstructed); CheckpointError if its
+    record cannot be read or does not match its fingerprint."""
+    if "layout" not in ckpt.state:
+        return reconstructed(ckpt.state, run_dir)
+    try:
+        layout = json.loads(str(ckpt.state["layout"]))
+    except ValueError as err:
+        raise CheckpointError(f"{ckpt.path}: its layout cannot be read ({err})") from None
+    if fingerprint(layout) != str(ckpt.state.get("layout_fingerprint")):
+        raise CheckpointError(f"{ckpt.path}: its layout does not match its fingerprint "
+                              f"{ckpt.state.get('layout_fingerprint')}")
+    return layout
 
 
 def load_checkpoint(run_dir: Path) -> Checkpoint | None:
@@ -175,11 +201,13 @@ def load_checkpoint(run_dir: Path) -> Checkpoint | None:
 
 def _check_format(path: Path, state: dict) -> None:
     fmt = int(state.get("checkpoint_format", 1))
-    if fmt != CHECKPOINT_FORMAT:
+    if not OLDEST_FORMAT <= fmt <= CHECKPOINT_FORMAT:
         made = str(state.get("code_version", "before 0.2"))
         raise CheckpointError(f"{path}: written in checkpoint format {fmt} by taichi_dem {made}; this is "
-                              f"taichi_dem {__version__} (format {CHECKPOINT_FORMAT}): it cannot continue "
-                              f"that run; start it again with --force")
+                              f"taichi_dem {__version__} (formats {OLDEST_FORMAT} to {CHECKPOINT_FORMAT}): it "
+                              f"cannot continue that run; start it again with --force")
+    if fmt >= LAYOUT_SINCE and ("layout" not in state or "layout_fingerprint" not in state):
+        raise DamagedFile(path, f"format {fmt} without its layout")
 
 
 def check_outputs(run_dir: Path, names) -> dict:
