@@ -207,12 +207,14 @@ def main(argv=None) -> int:
         try:
             lock, stale = lock_dir(run_dir, args.force, extend)
             ckpt = prepare_dir(run_dir, args.resume, args.force, extend, stale)
+            changes = {}
             if ckpt is not None:
-                spec = continued_spec(spec, run_dir, args)
+                spec, defaults = continued_spec(spec, run_dir, args)
+                changes = {"spec_defaults": defaults, "layout_changes": checked_layout(spec, run_dir, ckpt, args)}
             lock.claim()
             with stdout_to_stderr():
                 return execute(spec, run_dir, "extend" if extend else "resume" if ckpt else "start", args,
-                               ckpt, stale, signals)
+                               ckpt, stale, signals, {k: v for k, v in changes.items() if v})
         except Interrupted as err:
             fail(f"interrupted by {err.name}", code=1)
         finally:
@@ -247,7 +249,11 @@ def cache_of(args) -> Path:
 
 def continued_spec(spec, run_dir: Path, args):
     """The spec of a resume (the run's own, exit 2 if it differs) or an extension (the run's,
-    with the new vibration.periods)."""
+    with the new vibration.periods), and the fields that the run's spec.json lacks (a run
+    made before they existed), which take their defaults (spec.with_defaults): {dotted
+    name: value}. A field the run's spec holds must be as the current spec has it."""
+    from ..model.spec import with_defaults
+
     extend = args.extend is not None
     flag = "--extend" if extend else "--resume"
     stored = stored_spec(run_dir, flag)
@@ -258,18 +264,49 @@ def continued_spec(spec, run_dir: Path, args):
         stored["vibration"]["periods"] = args.extend
         spec = spec.model_copy(update={"vibration": spec.vibration.model_copy(update={"periods": args.extend})})
     mine = spec.model_dump(mode="json")
+    defaults = {}
     if stored != mine:
-        changed = sorted(k for k in stored if stored[k] != mine.get(k))
+        try:
+            stored, defaults = with_defaults(stored)
+        except SpecError:
+            pass  # a field this version no longer knows: named as a section that differs
+    if stored != mine:
+        changed = sorted(k for k in stored.keys() | mine.keys() if stored.get(k) != mine.get(k))
         fail(f"{flag}: the spec differs from the one the run in {run_dir} started with "
              f"(sections: {', '.join(changed)}){'; only vibration.periods may change' if extend else ''}")
-    return spec
+    return spec, defaults
 
 
-def execute(spec, run_dir: Path, event: str, args, ckpt, stale, signals) -> int:
+def checked_layout(spec, run_dir: Path, ckpt, args) -> list[str]:
+    """The layout of the checkpoint ``ckpt`` against this code's for ``spec``
+    (recording/layout.py): exit 2 naming what changed where this code cannot continue the
+    run; the changes it can continue across (an output variable added, a dtype the file's
+    own holds), for the history."""
+    from ..experiment.system import checkpoint_layout
+    from ..recording.layout import changes
+    from ..recording.rundir import CheckpointError, stored_layout
+
+    flag = "--extend" if args.extend is not None else "--resume"
+    try:
+        stored = stored_layout(ckpt, run_dir)
+    except CheckpointError as err:
+        fail(f"{flag}: {err}; start the run again with --force")
+    refused, accepted = changes(stored, checkpoint_layout(spec))
+    if refused:
+        made = str(ckpt.state.get("code_version", "an earlier version"))
+        fail(f"{flag}: {ckpt.path}: this code cannot continue the run from it, its layout (written by taichi_dem "
+             f"{made}) differs from this code's: {'; '.join(refused)}; continue the run with the code that wrote it "
+             f"(history.jsonl names its commit) or start it again with --force")
+    return accepted
+
+
+def execute(spec, run_dir: Path, event: str, args, ckpt, stale, signals, changes: dict | None = None) -> int:
     """The run in named steps (``VibratedRun``), under the one error policy (``_failure``).
     ``event``: start, resume or extend (the last two continue from ``ckpt``, a
     rundir.Checkpoint); ``stale``: the record of a dead process whose lock was taken over;
-    ``signals``: the interrupt.Signals in force."""
+    ``signals``: the interrupt.Signals in force; ``changes``: what a continuation carries
+    over (``spec_defaults``: the fields the run's spec lacked, ``layout_changes``: the
+    checkpoint layout's accepted changes), recorded in its history entry and its log."""
     from ..engine import backend
     from ..recording.atomic import set_aside
     from ..recording.lock import describe
@@ -289,10 +326,16 @@ def execute(spec, run_dir: Path, event: str, args, ckpt, stale, signals) -> int:
         code, where = versions(), {"device": device, "device_name": backend.device_name()}
         if event == "start":
             write_json(run_dir / "versions.json", {**code, **where})
+        changes = changes or {}
         entry = append_history(run_dir, event, code, backend=device, device_name=where["device_name"],
-                               periods=spec.vibration.periods)
+                               periods=spec.vibration.periods, **changes)
         log.event(f"{event}: {spec.name} on {device} ({backend.device_name()}), {spec.vibration.periods:g} periods, "
                   f"into {run_dir}")
+        if changes.get("spec_defaults"):
+            log.event("fields the run's spec.json lacks (added since the run began) take their defaults: "
+                      + ", ".join(f"{k} = {v}" for k, v in changes["spec_defaults"].items()))
+        for change in changes.get("layout_changes", ()):
+            log.event(f"continued across a layout change: {change}")
         write_status(run_dir, "running", device=device, phase="filling")
         if event == "start":
             from .cost import long_run_warning
@@ -400,7 +443,7 @@ class VibratedRun:
 
     def prepare(self) -> None:
         from ..experiment.silo import wall_outlines
-        from ..experiment.system import Geometry, build_engine
+        from ..experiment.system import Geometry, build_engine, checkpoint_layout
         from ..model.constants import derive
         from ..model.drive import Drive
         from ..recording.contact_network import ContactNetwork
@@ -427,6 +470,7 @@ class VibratedRun:
         self.frames = FrameSlab(self.engine.n, 0.5 * out.frame_slab_diameters * d) if out.frames_per_period else None
         self.frame_every = out.samples_per_period // max(out.frames_per_period, 1)
         self.network = ContactNetwork(self.engine) if out.contacts_in_snapshots else None
+        self.layout = checkpoint_layout(spec)  # what each checkpoint records of its arrays and the outputs
 
     def start(self, cache) -> None:
         """Fill (or reuse the cached packing), switch the vibration on, take sample 0's
@@ -481,7 +525,7 @@ class VibratedRun:
         from ..recording.field_grid import __doc__ as fields_doc
         from ..recording.observables import __doc__ as observables_doc
         from ..recording.rundir import REFERENCES, check_outputs, source_text
-        from ..recording.variables import FILES, OPTIONAL
+        from ..recording.variables import written
         from ..recording.writers import open_outputs
 
         resumed = entry["event"] != "start"
@@ -496,7 +540,7 @@ class VibratedRun:
                  "vibration_amplitude_m": vib.amplitude, "vibration_frequency_Hz": vib.frequency,
                  "gravity_m_s2": spec.gravity, "source": source_text(entry), "history": line,
                  "references": REFERENCES, **self.bed}
-        names = [f for f in FILES if f not in OPTIONAL or getattr(spec.output, OPTIONAL[f])]
+        names = written(spec.output)
         grid = self.fields
         if resumed:
             k0, ckpt, per = self.k0, self.ckpt, self.sched.samples_per_period
@@ -585,7 +629,7 @@ class VibratedRun:
                                        **(self.fields.state() if self.fields else {}),
                                        **self.tracers.state(), "sample": np.int64(k),
                                        "column_height": np.float64(self.obs["column_height"]),
-                                       "snapshots": np.int64(len(self.files["snapshots"]))})
+                                       "snapshots": np.int64(len(self.files["snapshots"]))}, self.layout)
         self.ckpt_bytes, self.k_ckpt = (self.run_dir / CHECKPOINT).stat().st_size, k
         self.log.note(f"checkpoint at sample {k} (period {k / self.sched.samples_per_period:g})")
 
