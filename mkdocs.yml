@@ -68,4 +68,5 @@ nav:
       - LAMMPS cross-check: validation/lammps/README.md
       - LIGGGHTS controls: validation/liggghts/README.md
       - Control laws table: figures/control_laws.md
+      - The controls in the paper's silo: figures/wide_silo_controls.md
   - Changelog: changelog.md
