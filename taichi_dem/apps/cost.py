@@ -43,15 +43,12 @@ class Plan:
 
     @classmethod
     def of(cls, spec) -> Plan:
-        out, vib = spec.output, spec.vibration
-        period = 1.0 / vib.frequency
-        dt_max = derive(spec).dt
-        per_sample = max(1, math.ceil(period / dt_max / out.samples_per_period))  # as run.Schedule
-        samples = int(round(vib.periods * out.samples_per_period))
-        snap_every = max(1, int(round(out.snapshot_every_periods * out.samples_per_period)))
-        ckpt_every = max(1, int(round(out.checkpoint_every_periods * out.samples_per_period)))
-        return cls(spec.particles.count, period / (per_sample * out.samples_per_period), per_sample * samples,
-                   samples, samples // snap_every + 1, samples // ckpt_every)
+        """The run's own schedule (run.Schedule), counted."""
+        from .run import Schedule
+
+        sched = Schedule(spec, derive(spec).dt)
+        return cls(spec.particles.count, sched.dt, sched.per_sample * sched.total, sched.total,
+                   sched.total // sched.snapshot_every + 1, sched.total // sched.checkpoint_every)
 
 
 def slots_per_particle(arch: str) -> int:
