@@ -130,10 +130,8 @@ def test_site_builds_strict(tmp_path):
     assert 'id="analysis.load.load_run"' in api
 
 
-# machine-local paths and work-log wording that a reader of a clean clone cannot use (issue 27, item 5);
-# validation/lammps/taichi_variant.py is left out while it is being replaced
+# machine-local paths and work-log wording that a reader of a clean clone cannot use (issue 27, item 5)
 _LOCAL = re.compile(r"/work/|/root/|/home/\w|runcode|other engineer|last session|\bhelper\b", re.I)
-_LOCAL_EXEMPT = {"validation/lammps/taichi_variant.py"}
 
 
 def test_no_machine_local_paths_in_docs():
@@ -142,7 +140,7 @@ def test_no_machine_local_paths_in_docs():
     found = []
     for path in files:
         rel = path.relative_to(ROOT).as_posix()
-        if not path.is_file() or rel in _LOCAL_EXEMPT or path.suffix not in {".md", ".py", ".sh", ""}:
+        if not path.is_file() or path.suffix not in {".md", ".py", ".sh", ""}:
             continue
         for number, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
             if _LOCAL.search(line):

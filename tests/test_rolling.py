@@ -88,8 +88,10 @@ class RollingProbe:
         w = ti.Vector([0.0, spin, 0.0])
         ti.loop_config(serialize=True)
         for k in range(self.steps):
-            _fn, _ft, mr, h = self.law.force(en, delta, ti.Vector([0.0, 0.0, 0.0]), w, r, mass, inertia,
-                                             self.hist[None], 0.0, mu_r, dt, 1.0 / dt)
+            record = self.law.record(en=en, delta=delta, vc=ti.Vector([0.0, 0.0, 0.0]), w_rel=w, r_i=r,
+                                     r_j=0.0, r_eff=r, m_eff=mass, i_eff=inertia, mu_s=0.0, mu_r=mu_r,
+                                     dt=dt, inv_dt=1.0 / dt)
+            _fn, _ft, mr, h = self.law.force(record, self.hist[None])
             self.hist[None] = h
             self.torque[k] = mr
 

@@ -55,3 +55,17 @@ def test_a_file_written_before_a_variable_existed_gains_it_missing(tmp_path):
     assert float(ds.bed_particles[2]) == 7 and ds.sizes["time"] == 3
     assert ds.bed_particles.attrs["units"] == "1" and "long_name" in ds.bed_particles.attrs
     assert ds.tube_particles.dtype.kind == "i"  # variables there from the start are untouched
+
+
+def test_every_output_file_has_one_recorder_and_the_run_names_none():
+    """The recorder seam (taichi_dem/apps/recorders.py): each file of the table is written by
+    exactly one recorder, and run.py writes no file by name (it drives the recorders)."""
+    from pathlib import Path
+
+    from taichi_dem.apps import recorders, run
+    from taichi_dem.recording.variables import FILES
+
+    assert sorted(r.file for r in recorders.RECORDERS) == sorted(FILES)
+    source = Path(run.__file__).read_text()
+    named = [name for name in FILES if f'"{name}"' in source or f"'{name}'" in source]
+    assert not named, f"run.py writes {named} by name instead of through a recorder"

@@ -424,10 +424,10 @@ def _failure(err: BaseException, run_dir: Path, device: str, spec, log) -> int:
 
 
 class VibratedRun:
-    """One run's steps: ``prepare`` (constants, engine, observer, tracers), ``start`` (fill
-    and the first sample) or ``restore`` (from the checkpoint), ``open_files`` (outputs,
-    truncated to the checkpoint on resume), ``sample_loop`` (steps, samples, profiles,
-    snapshots, checkpoints, progress), ``finish``."""
+    """One run's steps: ``prepare`` (constants, engine, observer, the recorders of its output
+    files, recorders.py), ``start`` (fill and the first sample) or ``restore`` (from the
+    checkpoint), ``open_files`` (outputs, truncated to the checkpoint on resume),
+    ``sample_loop`` (steps, each sample's records, checkpoints, progress), ``finish``."""
 
     def __init__(self, spec, run_dir: Path, device: str, args, log, signals):
         self.spec, self.run_dir, self.device, self.args, self.log = spec, run_dir, device, args, log
@@ -446,11 +446,10 @@ class VibratedRun:
         from ..experiment.system import Geometry, build_engine, checkpoint_layout
         from ..model.constants import derive
         from ..model.drive import Drive
-        from ..recording.contact_network import ContactNetwork
-        from ..recording.field_grid import FieldGrid
-        from ..recording.observables import Observer, TracerSets
+        from ..recording.observables import Observer
         from ..recording.rundir import write_json
-        from ..recording.slab_frames import FrameSlab
+        from ..recording.variables import written
+        from .recorders import RECORDERS
 
         spec = self.spec
         write_json(self.run_dir / "walls.json", {"walls": wall_outlines(spec)})
@@ -463,13 +462,8 @@ class VibratedRun:
         self.engine = build_engine(spec, consts=self.consts)
         self.bins = spec.profile_bin_count()
         self.observer = Observer(self.engine, self.geo, self.consts.radius, self.bins)
-        self.tracers = TracerSets(spec, self.sched, self.geo, 2 * self.consts.radius)
-        out, d = spec.output, 2 * self.consts.radius
-        self.fields = FieldGrid(self.geo, self.consts.radius, out.field_bin_diameters, self.drive.highest,
-                                self.drive.lowest) if out.fields else None
-        self.frames = FrameSlab(self.engine.n, 0.5 * out.frame_slab_diameters * d) if out.frames_per_period else None
-        self.frame_every = out.samples_per_period // max(out.frames_per_period, 1)
-        self.network = ContactNetwork(self.engine) if out.contacts_in_snapshots else None
+        names = written(spec.output)
+        self.recorders = [cls(self) for cls in RECORDERS if cls.file in names]
         self.layout = checkpoint_layout(spec)  # what each checkpoint records of its arrays and the outputs
 
     def start(self, cache) -> None:
@@ -490,42 +484,34 @@ class VibratedRun:
         self.engine.refresh_forces()
         first = self.observer.sample(self.geo.tube_z_lo)
         self.observer.take_profile()  # the sample that chose the tracers is not a profile sample
-        self.tracers.choose_due(0, start["x"], self.geo.tube_z_lo, first["column_height"])
+        for recorder in self.recorders:
+            recorder.started(start, first)
         self.k0 = 0
-        self.observer.set_tracers(self.tracers.ids)
 
     def restore(self, checkpoint) -> None:
-        """Continue from ``checkpoint`` (rundir.Checkpoint): engine, profile sums, tracers,
-        sample index."""
+        """Continue from ``checkpoint`` (rundir.Checkpoint): engine, sample index, and each
+        recorder's part (profile sums, field sums, tracers, the last column height)."""
         from ..experiment.system import set_vibration
 
         self.ckpt = ckpt = checkpoint.state
         self.ckpt_bytes = checkpoint.path.stat().st_size
         set_vibration(self.engine, self.spec, self.consts, on=True)
         self.engine.restore(ckpt)
-        self.observer.restore_profile(ckpt)
-        if self.fields:
-            self.fields.restore(ckpt)
-        self.tracers.restore(ckpt)
+        for recorder in self.recorders:
+            recorder.restored(ckpt)
         self.k0 = self.k_ckpt = int(ckpt["sample"])
-        self.obs = {"column_height": float(ckpt.get("column_height", np.nan))}  # the sample before the next
-        self.observer.set_tracers(self.tracers.ids)
         self.log.event(f"continuing from the checkpoint at sample {self.k0} "
                        f"(period {self.k0 / self.sched.samples_per_period:g}, {checkpoint.path.name})")
 
     def open_files(self, entry: dict) -> None:
-        """The output files (the four of every run, and those of fields, frames and contacts
-        if the spec asks for them): created with their attributes (source, history,
-        references) on a start, appended to (history gains a line; records after the
-        checkpoint dropped) on a resume or an extension, which first checks that each is
-        there, readable and reaches the checkpoint (atomic.DamagedFile if not). ``entry``:
-        this event's line of history.jsonl."""
-        from ..experiment.silo import wall_outlines
+        """The output files, one per recorder (recorders.py): created with their attributes
+        (source, history, references) on a start, appended to (history gains a line; records
+        after the checkpoint dropped) on a resume or an extension, which first checks that
+        each is there, readable and reaches the checkpoint (atomic.DamagedFile if not).
+        ``entry``: this event's line of history.jsonl."""
         from ..recording.atomic import DamagedFile
-        from ..recording.field_grid import __doc__ as fields_doc
         from ..recording.observables import __doc__ as observables_doc
         from ..recording.rundir import REFERENCES, check_outputs, source_text
-        from ..recording.variables import written
         from ..recording.writers import open_outputs
 
         resumed = entry["event"] != "start"
@@ -540,36 +526,22 @@ class VibratedRun:
                  "vibration_amplitude_m": vib.amplitude, "vibration_frequency_Hz": vib.frequency,
                  "gravity_m_s2": spec.gravity, "source": source_text(entry), "history": line,
                  "references": REFERENCES, **self.bed}
-        names = written(spec.output)
-        grid = self.fields
+        names = [r.file for r in self.recorders]
         if resumed:
-            k0, ckpt, per = self.k0, self.ckpt, self.sched.samples_per_period
-            kept = {"timeseries": k0 + 1, "tracers": k0 + 1, "profiles": k0 // per, "fields": k0 // per,
-                    "frames": k0 // self.frame_every + 1, "snapshots": int(ckpt["snapshots"]),
-                    "contacts": int(ckpt["snapshots"])}
+            kept = {r.file: r.kept(self.k0, self.ckpt) for r in self.recorders}
             for name, count in check_outputs(self.run_dir, names).items():
                 if count < kept[name]:
                     raise DamagedFile(self.run_dir / f"{name}.nc", f"{count} records, fewer than the {kept[name]} "
-                                      f"the checkpoint at sample {k0} follows")
-        sizes = {"tracer": self.tracers.size, "r2": self.bins, "particle": self.engine.n,
-                 **({"r": grid.nr, "z": grid.nz[0], "z_tube": grid.nz[1]} if grid else {})}
-        self.files = files = open_outputs(self.run_dir, names, sizes, attrs, self.packed_ranges())
+                                      f"the checkpoint at sample {self.k0} follows")
+        sizes, ranges = {}, {}
+        for recorder in self.recorders:
+            sizes.update(recorder.sizes())
+            ranges.update(recorder.ranges())
+        self.files = files = open_outputs(self.run_dir, names, sizes, attrs, ranges)
         if not resumed:
-            files["tracers"].write_static(tracer=np.arange(self.tracers.size), **self.tracers.static())
-            files["profiles"].write_static(r2=self.observer.r2_centres)
-            files["snapshots"].write_static(particle=np.arange(self.engine.n),
-                                            radius=self.engine.state.get()["radius"])
-            if grid:
-                files["fields"].write_static(**grid.coordinates())
-                files["fields"].set_attrs(coarse_graining=fields_doc, cell_width_r_m=grid.dr, cell_height_m=grid.dz)
-            if self.frames:
-                files["frames"].set_attrs(slab_half_width_m=self.frames.half_width)
-            if self.network:
-                files["contacts"].set_attrs(walls=", ".join(w["kind"] for w in wall_outlines(spec)))
-            self.obs = self.record(self.tube_lo())
-            if self.frames:
-                self.frame()
-            self.snapshot()
+            for recorder in self.recorders:
+                recorder.begin(files[recorder.file])
+            self.record(0)
         else:  # drop whatever was written after the checkpoint
             for name, f in files.items():
                 f.truncate(kept[name])
@@ -581,91 +553,34 @@ class VibratedRun:
         """z of the tube's lower end now."""
         return self.geo.tube_z_lo + self.drive.offset(self.engine.time)
 
-    def record(self, tube_lo: float) -> dict:
-        """The time-series and tracer records of the current state (tube's end at ``tube_lo``)."""
-        t = self.engine.time
-        obs = self.observer.sample(tube_lo)
-        self.files["timeseries"].append(time=t, tube_z=tube_lo, tube_vz=self.drive.velocity(t), **obs)
-        xv = self.observer.tracers()
-        xv[self.tracers.ids < 0] = np.nan  # sets not chosen yet
-        self.files["tracers"].append(time=t, **{k: xv[:, c] for c, k in enumerate(("x", "y", "z", "vx", "vy", "vz"))})
-        return obs
-
-    def snapshot(self) -> None:
-        """A full snapshot, and the contact network with it if the spec asks."""
-        st = self.engine.get_state()
-        snaps = self.files["snapshots"]
-        number = len(snaps)
-        snaps.append(snapshot=number, time=self.engine.time, x=st["x"][:, 0], y=st["x"][:, 1], z=st["x"][:, 2],
-                     vx=st["v"][:, 0], vy=st["v"][:, 1], vz=st["v"][:, 2],
-                     wx=st["w"][:, 0], wy=st["w"][:, 1], wz=st["w"][:, 2],
-                     contacts=self.engine.contact_counts(st))
-        if self.network:
-            net = self.network.take(st)
-            vectors = {name: net.pop(name) for name in ("wall_point", "wall_force")}
-            self.files["contacts"].append(snapshot=number, time=self.engine.time, pairs=len(net["pair_i"]),
-                                          wall_contacts=len(net["wall_particle"]), **net,
-                                          **{f"{name}_{c}": val[:, k] for name, val in vectors.items()
-                                             for k, c in enumerate("xyz")})
-
-    def packed_ranges(self) -> dict:
-        """The ranges of the CF-packed frame variables (variables.PACKED): x within the lateral
-        reach, z within the domain, v_z within ten times the tube's peak speed."""
-        geo, vib = self.geo, self.spec.vibration
-        reach, v_max = geo.lateral_reach, 10.0 * vib.amplitude * 2.0 * math.pi * vib.frequency
-        return {("frames", "slab_x"): (-reach, reach), ("frames", "slab_z"): (geo.bottom, geo.top),
-                ("frames", "slab_vz"): (-v_max, v_max)}
-
-    def frame(self) -> None:
-        """An animation frame: the slab's particles now."""
-        slab, frames = self.frames.take(self.engine.state), self.files["frames"]
-        frames.append(frame=len(frames), time=self.engine.time, tube_z=self.tube_lo(), slab_particles=len(slab["id"]),
-                                    **{f"slab_{k}": val for k, val in slab.items()})
+    def record(self, k: int) -> None:
+        """Every recorder's records of sample ``k`` (each writes what falls due there)."""
+        for recorder in self.recorders:
+            recorder.record(self.files[recorder.file], k)
 
     def checkpoint(self, k: int) -> None:
         from ..recording.rundir import CHECKPOINT, save_checkpoint
 
-        save_checkpoint(self.run_dir, {**self.engine.get_state(), **self.observer.profile_state(),
-                                       **(self.fields.state() if self.fields else {}),
-                                       **self.tracers.state(), "sample": np.int64(k),
-                                       "column_height": np.float64(self.obs["column_height"]),
-                                       "snapshots": np.int64(len(self.files["snapshots"]))}, self.layout)
+        state = {**self.engine.get_state(), "sample": np.int64(k)}
+        for recorder in self.recorders:
+            state.update(recorder.state())
+        save_checkpoint(self.run_dir, state, self.layout)
         self.ckpt_bytes, self.k_ckpt = (self.run_dir / CHECKPOINT).stat().st_size, k
         self.log.note(f"checkpoint at sample {k} (period {k / self.sched.samples_per_period:g})")
 
     def sample(self, k: int) -> None:
-        """Step to sample ``k`` and write what falls due there: records, profiles, fields,
-        frames, snapshots, the checkpoint, the status."""
+        """Step to sample ``k`` and write what falls due there: the recorders' records, the
+        checkpoint, the status."""
         from ..recording.rundir import write_status
 
-        sched, engine, files, vib = self.sched, self.engine, self.files, self.spec.vibration
-        engine.step(sched.per_sample)
-        tube_lo = self.tube_lo()
-        if self.tracers.choose_due(k, lambda: engine.get_state()["x"], tube_lo, self.obs["column_height"]):
-            self.observer.set_tracers(self.tracers.ids)
-            files["tracers"].write_static(**self.tracers.static())
-        self.obs = self.record(tube_lo)
-        if self.fields:
-            st = engine.state
-            self.fields.sample(st.x, st.v, st.n, tube_lo, self.drive.velocity(engine.time))
-        if self.frames and k % self.frame_every == 0:
-            self.frame()
-        if k % sched.samples_per_period == 0:
-            period = dict(period=k // sched.samples_per_period - 1, period_start=engine.time - 1.0 / vib.frequency)
-            mean_vz, count = self.observer.take_profile()
-            files["profiles"].append(**period, mean_vz=mean_vz, samples=count)
-            if self.fields:
-                grid = self.fields.take()
-                files["fields"].append(**period, **{name + ("" if frame == "lab" else "_tube_frame"): val
-                                                    for frame, values in grid.items()
-                                                    for name, val in values.items()})
-        on_cadence = k % sched.snapshot_every == 0
-        if on_cadence:
-            self.snapshot()
+        sched = self.sched
+        self.engine.step(sched.per_sample)
+        self.record(k)
         if k % sched.checkpoint_every == 0 or k == sched.total:  # the last: for --extend
             self.checkpoint(k)
-        if k == sched.total and not on_cadence:  # the end's own snapshot, after the checkpoint,
-            self.snapshot()                      # so that an extension drops it
+        if k == sched.total:  # after the checkpoint, so that an extension drops what is written here
+            for recorder in self.recorders:
+                recorder.ended(self.files[recorder.file], k)
         if k % sched.samples_per_period == 0:
             write_status(self.run_dir, "running", device=self.device, phase="vibrating", progress=k / sched.total)
 
@@ -726,12 +641,13 @@ class VibratedRun:
         """status.json complete, and the summary: where the outputs are, the final
         period-mean rise, the wall time, what to run next."""
         from ..recording.rundir import write_status
+        from .recorders import Timeseries
 
         write_status(self.run_dir, "complete", device=self.device, steps=self.engine.steps,
                      simulated_time=self.engine.time, regime=self.spec.regime())
         per = self.sched.samples_per_period
         periods = self.sched.total / per
-        rise = float(np.mean(self.files["timeseries"].read("capillary_rise")[-per:]))
+        rise = Timeseries.mean_of_last(self.files, "capillary_rise", per)
         wall = time.perf_counter() - self.t_start
         self.log.event(f"complete: {periods:g} periods ({self.engine.steps} steps) in {wall / 60:.1f} min wall time; "
                        f"mean capillary rise over the {'last period' if periods >= 1 else 'run'} "

@@ -4,25 +4,38 @@ A contact's law is four sub-models, chosen at compile time from the spec's ``con
 section: ``normal`` (elastic force), ``damping`` (normal dissipation), ``tangential``
 (friction) and ``rolling`` (resistance torque). Each sub-model class declares
 
-- ``name``: its value in the spec;
+- ``kind`` and ``name``: its kind and its value in the spec;
 - ``coefficients``: {member of the law's parameter struct: attribute of ``Constants``} it reads;
 - ``history``: the signs under a swap of the partners of its per-contact history components
   (one per component; empty if it keeps none). That is all the neighbour list, the memory
-  reordering and the checkpoints know of a history (pairs.py).
+  reordering and the checkpoints know of a history (pairs.py);
+- ``apply(self, p, c, h)``, a ``ti.func``: ``p`` the law's parameter struct, ``c`` the contact
+  record (contact_law.py ``record_type``: the contact's geometry, velocities, radii, masses,
+  friction coefficients and time step, and the results of the kinds before it), ``h`` its own
+  history (a zero vector of length 1 if it keeps none). It writes its result into ``c`` and
+  returns its updated history. Every sub-model has this one signature, so a sub-model that
+  needs another input reads it from the record and changes nothing else.
+
+The law runs the kinds in the order of ``KINDS``; what each writes into the record:
+
+- normal: ``fn_elastic`` (F^el), ``k_n`` (the secant stiffness F^el/δ) and ``contact_radius``
+  (a = √(R_eff δ) for Hertz, on which the tangential and rolling stiffnesses scale);
+- damping: ``fn_damping`` (F^d); the law then sets ``fn`` = max(0, F^el + F^d), never attractive;
+- tangential: ``ft`` (F^t on i);
+- rolling: ``mr`` (M^r on i).
 
 Sign conventions (one place): ``en`` points from particle i to its partner; ``vc`` is the
 velocity of the partner's surface relative to i's surface at the contact point, so the
 tangential force on i is +(k_t ξ + γ_t v_t) with ξ = ∫ v_t dt (the model document writes
 the same force as −(k_t ξ + γ_t v_t) with ξ and v_t of i relative to its partner). ``w_rel``
-is ω_i − ω_j (ω_j = 0 for a wall). ``p`` is the law's parameter struct.
+is ω_i − ω_j (ω_j = 0 for a wall).
 
 Every sub-model computes in the law's type ``real`` (float64, or float32 under
-``numerics.precision = "mixed"``): its arguments come in that type, and its constants are
+``numerics.precision = "mixed"``): the record comes in that type, and its constants are
 typed with ``self.real`` (a bare Python float would be float64 and promote the arithmetic).
 
-Adding a variant: a class here (a ``SubModel``) with the four declarations and its
-``ti.func``, its name in ``MODELS`` and in the spec's ``Contact`` literal, and its
-coefficients in ``Constants``.
+Adding a variant: a class here (a ``SubModel``) with the four declarations, its name in
+``MODELS`` and in the spec's ``Contact`` literal, and its coefficients in ``Constants``.
 """
 
 import taichi as ti
@@ -51,18 +64,19 @@ def reproject(h, en):
 
 @ti.data_oriented
 class HertzNormal(SubModel):
-    """Eq. (3), elastic part: F^el = ρ δ^{3/2}, ρ = (2Y/(3(1−ν²))) √R_eff."""
+    """Eq. (3), elastic part: F^el = ρ δ^{3/2}, ρ = (2Y/(3(1−ν²))) √R_eff; k_n = ρ √δ."""
 
     kind, name = "normal", "hertz"
     coefficients = {"hertz": "hertz_factor"}
     history = ()
 
     @ti.func
-    def force(self, p: ti.template(), delta, r_eff):
-        """(F^el, k_n = ρ √δ (secant stiffness F^el/δ), √(R_eff δ))."""
-        root = ti.sqrt(r_eff * delta)  # the only square root of a sticking contact
-        k_n = p.hertz * root
-        return k_n * delta, k_n, root
+    def apply(self, p: ti.template(), c: ti.template(), h):
+        root = ti.sqrt(c.r_eff * c.delta)  # the only square root of a sticking contact
+        c.contact_radius = root
+        c.k_n = p.hertz * root
+        c.fn_elastic = c.k_n * c.delta
+        return h
 
 
 @ti.data_oriented
@@ -74,8 +88,9 @@ class ViscoelasticDamping(SubModel):
     history = ()
 
     @ti.func
-    def force(self, p: ti.template(), k_n, delta_dot, m_eff):
-        return ti.cast(1.5, self.real) * p.a_n * k_n * delta_dot
+    def apply(self, p: ti.template(), c: ti.template(), h):
+        c.fn_damping = ti.cast(1.5, self.real) * p.a_n * c.k_n * c.delta_dot
+        return h
 
 
 @ti.data_oriented
@@ -90,8 +105,9 @@ class ConstantRestitutionDamping(SubModel):
     history = ()
 
     @ti.func
-    def force(self, p: ti.template(), k_n, delta_dot, m_eff):
-        return p.zeta * ti.sqrt(k_n * m_eff) * delta_dot
+    def apply(self, p: ti.template(), c: ti.template(), h):
+        c.fn_damping = p.zeta * ti.sqrt(c.k_n * c.m_eff) * c.delta_dot
+        return h
 
 
 @ti.data_oriented
@@ -102,20 +118,36 @@ class HistoryTangential(SubModel):
     kind, name = "tangential", "history"
     coefficients = {"kt": "kt_factor", "a_t": "damping_tangential"}
     history = (-1.0, -1.0, -1.0)  # ξ [m]
+    slip_spring_minus_damping = False  # on slip, k_t ξ = F_cap (Eq. 4); True: F_cap − γ_t v_t
 
     @ti.func
-    def force(self, p: ti.template(), en, vc, root, fn, mu_s, xi, dt):
-        """(F^t on i, updated ξ)."""
-        vt = vc - vc.dot(en) * en
-        xi_new = reproject(xi, en) + vt * dt
-        kt = p.kt * root
-        ft = kt * xi_new + (p.a_t * root) * vt
+    def apply(self, p: ti.template(), c: ti.template(), xi):
+        vt = c.vc - c.vc.dot(c.en) * c.en
+        xi_new = reproject(xi, c.en) + vt * c.dt
+        kt = p.kt * c.contact_radius
+        damp = (p.a_t * c.contact_radius) * vt
+        ft = kt * xi_new + damp
         ft2 = ft.norm_sqr()
-        cap = mu_s * fn  # >= 0
+        cap = c.mu_s * c.fn  # >= 0
         if ft2 > cap * cap:
             ft = ft * (cap / ti.sqrt(ft2))
-            xi_new = ft / kt  # slip: the stored spring matches the capped force
-        return ft, xi_new
+            if ti.static(self.slip_spring_minus_damping):
+                xi_new = (ft - damp) / kt
+            else:
+                xi_new = ft / kt  # slip: the stored spring matches the capped force
+        c.ft = ft
+        return xi_new
+
+
+@ti.data_oriented
+class HistoryLammpsSlipTangential(HistoryTangential):
+    """Eq. (4b): Eq. (4) with the slip rule of LAMMPS's ``tangential mindlin`` and Luding's
+    model: on slip the spring holds the capped force minus the dashpot's,
+    k_t ξ = F_cap − γ_t v_t (pair_granular.cpp; fix_wall_gran.cpp "history = −1/k (Fscrit
+    fs/|fs| + damp vtr)"). The cross-check's variant (docs/CROSSCHECK.md)."""
+
+    name = "history_lammps_slip"
+    slip_spring_minus_damping = True
 
 
 @ti.data_oriented
@@ -130,17 +162,18 @@ class ConstantTorqueRolling(SubModel):
     history = ()
 
     @ti.func
-    def torque(self, p: ti.template(), en, w_rel, fn_elastic, k_n, r_eff, i_eff, mu_r, h, dt, inv_dt):
-        mr = ti.zero(w_rel)
-        w2 = w_rel.norm_sqr()
+    def apply(self, p: ti.template(), c: ti.template(), h):
+        mr = ti.zero(c.w_rel)
+        w2 = c.w_rel.norm_sqr()
         if w2 > 0:
-            m_roll = mu_r * fn_elastic * r_eff
-            lim = i_eff * inv_dt
-            if inv_dt > 0 and m_roll * m_roll >= lim * lim * w2:
-                mr = -lim * w_rel
+            m_roll = c.mu_r * c.fn_elastic * c.r_eff
+            lim = c.i_eff * c.inv_dt
+            if c.inv_dt > 0 and m_roll * m_roll >= lim * lim * w2:
+                mr = -lim * c.w_rel
             else:
-                mr = -(m_roll / ti.sqrt(w2)) * w_rel
-        return mr, h
+                mr = -(m_roll / ti.sqrt(w2)) * c.w_rel
+        c.mr = mr
+        return h
 
 
 @ti.data_oriented
@@ -157,26 +190,27 @@ class SpringDashpotRolling(SubModel):
     history = (-1.0, -1.0, -1.0)  # M^k [N m]
 
     @ti.func
-    def torque(self, p: ti.template(), en, w_rel, fn_elastic, k_n, r_eff, i_eff, mu_r, h, dt, inv_dt):
-        w_roll = w_rel - w_rel.dot(en) * en
-        arm = mu_r * r_eff
-        k_r = p.k_roll * k_n * arm * arm
-        spring = reproject(h, en) - k_r * dt * w_roll
-        limit = arm * fn_elastic
+    def apply(self, p: ti.template(), c: ti.template(), h):
+        w_roll = c.w_rel - c.w_rel.dot(c.en) * c.en
+        arm = c.mu_r * c.r_eff
+        k_r = p.k_roll * c.k_n * arm * arm
+        spring = reproject(h, c.en) - k_r * c.dt * w_roll
+        limit = arm * c.fn_elastic
         m2 = spring.norm_sqr()
         mr = spring
         if m2 > limit * limit:
             spring = spring * (limit / ti.sqrt(m2))
             mr = spring
         else:
-            mr = spring - (ti.cast(2.0, self.real) * p.eta_roll * ti.sqrt(i_eff * k_r)) * w_roll
-        return mr, spring
+            mr = spring - (ti.cast(2.0, self.real) * p.eta_roll * ti.sqrt(c.i_eff * k_r)) * w_roll
+        c.mr = mr
+        return spring
 
 
 MODELS = {
     "normal": {"hertz": HertzNormal},
     "damping": {"viscoelastic": ViscoelasticDamping, "constant_restitution": ConstantRestitutionDamping},
-    "tangential": {"history": HistoryTangential},
+    "tangential": {"history": HistoryTangential, "history_lammps_slip": HistoryLammpsSlipTangential},
     "rolling": {"constant_torque": ConstantTorqueRolling, "spring_dashpot": SpringDashpotRolling},
 }
 KINDS = tuple(MODELS)  # the order of the law: normal, damping, tangential, rolling

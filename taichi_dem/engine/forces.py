@@ -85,10 +85,11 @@ class ForceField:
         if delta > 0.0:
             ri_r = self._real(ri)
             vc = self._real(vw - v[i]) - w[i].cross(ri_r * en)
-            fn, ft, mr, xi = self.law.force(
-                en, self._real(delta), vc, w[i], ri_r, self._real(mass), self._real(inertia), self.wall_history[i, k],
-                self._real(self.walls[k].mu_s), self._real(self.walls[k].mu_r), self._real(dt),
-                self._real(inv_dt))
+            record = self.law.record(
+                en=en, delta=self._real(delta), vc=vc, w_rel=w[i], r_i=ri_r, r_j=0.0, r_eff=ri_r,
+                m_eff=self._real(mass), i_eff=self._real(inertia), mu_s=self._real(self.walls[k].mu_s),
+                mu_r=self._real(self.walls[k].mu_r), dt=self._real(dt), inv_dt=self._real(inv_dt))
+            fn, ft, mr, xi = self.law.force(record, self.wall_history[i, k])
         return delta > 0.0, en, fn, ft, mr, xi
 
     @ti.func
@@ -137,10 +138,12 @@ class ForceField:
             # surface velocity of b relative to a at the contact: v_b - v_a + ω_b×(-r_b en) - ω_a×(r_a en)
             vc = v[b] - v[a] - (self._real(ra) * w[a] + self._real(rb) * w[b]).cross(en)
             friction = self.pp_friction[None]
-            fn, ft, mr, xi = self.law.force(
-                en, self._real(delta), vc, w[a] - w[b], self._real(r_eff), self._real(m_eff), self._real(i_eff),
-                self.nlist.history[i, s], self._real(friction.mu_s), self._real(friction.mu_r),
-                self._real(dt), self._real(inv_dt))
+            record = self.law.record(
+                en=en, delta=self._real(delta), vc=vc, w_rel=w[a] - w[b], r_i=self._real(ra), r_j=self._real(rb),
+                r_eff=self._real(r_eff), m_eff=self._real(m_eff), i_eff=self._real(i_eff),
+                mu_s=self._real(friction.mu_s), mu_r=self._real(friction.mu_r), dt=self._real(dt),
+                inv_dt=self._real(inv_dt))
+            fn, ft, mr, xi = self.law.force(record, self.nlist.history[i, s])
         return j, sign, touching, en, fn, ft, mr, xi
 
     @ti.func

@@ -87,8 +87,11 @@ class Contact(_Strict):
         default="viscoelastic",
         description="normal damping: viscoelastic (Eq. 3; restitution at reference_velocity) or constant_restitution "
                     "(Eq. 3b, Tsuji's dashpot as in LIGGGHTS's hertz model; restitution at every speed)")
-    tangential: Literal["history"] = Field(
-        default="history", description="tangential force: Cundall-Strack spring with history, dashpot and Coulomb cap")
+    tangential: Literal["history", "history_lammps_slip"] = Field(
+        default="history",
+        description="tangential force: Cundall-Strack spring with history, dashpot and Coulomb cap; on slip the "
+                    "spring holds the capped force (history, Eq. 4) or the capped force minus the dashpot's "
+                    "(history_lammps_slip, Eq. 4b, LAMMPS's tangential mindlin)")
     rolling: Literal["constant_torque", "spring_dashpot"] = Field(
         default="constant_torque",
 
