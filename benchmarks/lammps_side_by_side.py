@@ -6,7 +6,8 @@ x, v, w; every contact history empty) and vibrate it for P periods under the cro
 set-up (docs/CROSSCHECK.md: registry/deep/baseline.json with rolling friction off, LAMMPS's
 ``pair granular hertz/material ... damping viscoelastic``, the run in the tube's frame):
 ours with 1 and 2 threads (``taichi_dem.run --threads N``), LAMMPS with 1 and 2 MPI ranks
-(``mpirun -np N lmp``). Each code's rate is its loop alone: ours the particle-steps/s the run
+(``mpirun -np N lmp``, the processor grid cut in x and y: ``processors * * 1``, since the
+default cuts z and leaves one rank all the grains of the bed). Each code's rate is its loop alone: ours the particle-steps/s the run
 records after its kernels compiled (the cache's rates.json), LAMMPS's its ``Loop time`` of
 the vibration. Prints one table (steps/s, particle-steps/s, µs per particle-step, and the
 ratio of the two codes at each count); run it on an otherwise idle machine.
@@ -60,6 +61,10 @@ def lammps(run_spec: Path, state: Path, out: Path, periods: float, ranks: int) -
     subprocess.run([sys.executable, str(REPO / "validation" / "lammps" / "crosscheck.py"), "write", "--spec",
                     str(run_spec), "--start", "state", "--state", str(state), "--out", str(work),
                     "--periods", str(periods)], check=True, cwd=REPO)
+    if ranks > 1:  # LAMMPS's default grid cuts z, where the bed is all in the lower part: cut x and y instead
+        script = work / "in.crosscheck"
+        script.write_text(script.read_text().replace("read_data packing.data",
+                                                     "processors * * 1\nread_data packing.data", 1))
     t0 = time.perf_counter()
     with open(work / "screen.txt", "w") as fh:
         subprocess.run(["mpirun", "--allow-run-as-root", "-np", str(ranks), "lmp", "-in", "in.crosscheck",
