@@ -74,6 +74,17 @@ def test_a_checkpoint_of_another_format_is_refused(tiny_run, tmp_path):
     assert "Traceback" not in res.stderr
 
 
+def test_a_packing_cached_by_code_with_another_particle_record_is_not_reused(monkeypatch):
+    """A per-particle quantity added within one version (docs/EXTENDING.md): the cached
+    packing, which lacks it, has another key, so the bed is poured again, not restored."""
+    from taichi_dem.engine import state
+
+    spec = load_spec(TINY)
+    key = filling.cache_key(spec)
+    monkeypatch.setattr(state, "PARTICLE_FIELDS", (*state.PARTICLE_FIELDS, state.ParticleField("path", 1, "m", "p")))
+    assert filling.cache_key(spec) != key
+
+
 def test_another_code_version_does_not_reuse_a_cached_packing(monkeypatch):
     spec = load_spec(TINY)
     key = filling.cache_key(spec)

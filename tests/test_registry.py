@@ -87,6 +87,10 @@ def test_estimate_uses_this_machines_nearest_record_and_warns_past_a_day(tmp_pat
     assert est.seconds == pytest.approx(200_000 * 3_395_000 / 1e6 + 200_000 * 50.0 / 5_000)
     assert "1e+06 particle-steps/s measured on 100,000" in est.how
     assert cost.estimate(spec, plan, key, tmp_path, poured=True).seconds == pytest.approx(679_000)
+    assert cost.duration(157.4) == "2 min 37 s" and cost.duration(30) == "30 s"
+    cost.record_rate(tmp_path, key, 150_000, 100, 10.0, None, startup_seconds=40.0)  # 1.5e6, its start-up
+    est = cost.estimate(spec, plan, key, tmp_path, poured=True)
+    assert est.seconds == pytest.approx(200_000 * 3_395_000 / 1.5e6 + 40.0) and "40 s of start-up" in est.how
     warning = cost.long_run_warning(spec, "cpu", 2, tmp_path)
     assert warning and "days" in warning and "--resume" in warning
     (tmp_path / cost.RATES).write_text("not json")  # a damaged record is no estimate, not a failure

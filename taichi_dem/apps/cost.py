@@ -104,8 +104,10 @@ def read_rates(cache_dir: Path) -> list[dict]:
 
 
 def record_rate(cache_dir: Path, key: dict, particles: int, steps: int, seconds: float,
-                pour_seconds: float | None) -> None:
-    """Append one complete run's rates to ``rates.json`` (atomically; the last 200 kept)."""
+                pour_seconds: float | None, startup_seconds: float | None = None) -> None:
+    """Append one complete run's rates to ``rates.json`` (atomically; the last 200 kept):
+    its particle-steps/s after the first sample, its pour's seconds per particle, and its
+    start-up (building the engine, compiling the kernels, the first sample; the pour aside)."""
     if steps <= 0 or seconds <= 0:
         return
     from ..recording.atomic import write_text
@@ -113,6 +115,8 @@ def record_rate(cache_dir: Path, key: dict, particles: int, steps: int, seconds:
     rec = {**key, "particles": particles, "particle_steps_per_s": particles * steps / seconds}
     if pour_seconds:
         rec["pour_s_per_particle"] = pour_seconds / particles
+    if startup_seconds is not None and startup_seconds > 0:
+        rec["startup_s"] = startup_seconds
     records = (read_rates(cache_dir) + [rec])[-200:]
     Path(cache_dir).mkdir(parents=True, exist_ok=True)
     write_text(Path(cache_dir) / RATES, json.dumps(records, indent=1) + "\n")
@@ -132,7 +136,8 @@ class Estimate:
 
 def estimate(spec, plan: Plan, key: dict, cache_dir: Path, poured: bool) -> Estimate:
     """Wall time of the run: vibrating steps at the nearest record's particle-steps/s, plus
-    the pour at its seconds per particle unless the packing is cached (``poured``)."""
+    that record's start-up (compiling) where it has one, plus the pour at its seconds per
+    particle unless the packing is cached (``poured``)."""
     records = read_rates(cache_dir)
     vib = nearest(records, key, plan.particles, "particle_steps_per_s")
     where = f"{key['arch']}, {key['threads'] or 'all'} threads, {key['precision']} on {key['host']}"
@@ -141,6 +146,9 @@ def estimate(spec, plan: Plan, key: dict, cache_dir: Path, poured: bool) -> Esti
                               f"{Path(cache_dir) / RATES}")
     seconds = plan.particles * plan.steps / vib["particle_steps_per_s"]
     how = f"{vib['particle_steps_per_s']:.3g} particle-steps/s measured on {vib['particles']:,} particles ({where})"
+    if "startup_s" in vib:
+        seconds += vib["startup_s"]
+        how += f", {vib['startup_s']:.0f} s of start-up"
     if poured:
         how += "; the packing is cached"
     else:
@@ -158,6 +166,9 @@ def duration(seconds: float | None) -> str:
         return "unknown"
     if seconds < 90:
         return f"{seconds:.0f} s"
+    if seconds < 600:
+        minutes, rest = divmod(round(seconds), 60)
+        return f"{minutes} min {rest} s"
     if seconds < 5400:
         return f"{seconds / 60:.0f} min"
     return f"{seconds / 3600:.1f} h"

@@ -670,7 +670,8 @@ class VibratedRun:
                           self.spec.numerics.precision)
         try:
             record_rate(cache_of(self.args), key, self.engine.n, self.engine.steps - s_wall,
-                        time.perf_counter() - t_wall, self.pour_seconds)
+                        time.perf_counter() - t_wall, self.pour_seconds,
+                        t_wall - self.t_start - (self.pour_seconds or 0.0))
         except OSError as err:
             self.log.warn(f"could not record the run's rate in the cache ({err}); estimates will not know it")
 

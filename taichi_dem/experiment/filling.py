@@ -41,6 +41,7 @@ import numpy as np
 from .. import __version__
 from ..model.constants import derive
 from ..recording.atomic import DamagedFile, load_arrays, save_arrays, set_aside
+from ..engine.state import record_layout
 from .system import Geometry, build_engine
 
 
@@ -62,6 +63,7 @@ def cache_key(spec) -> str:
         keep["frictionless_fill"] = data["controls"]["frictionless_silo"]
     keep["fill_format"] = FILL_FORMAT
     keep["code_version"] = __version__  # a packing made by another version of the code is not reused
+    keep["particle_record"] = record_layout()  # nor one made by code with another per-particle record
     if spec.filling.method == "file":
         keep["file_sha256"] = hashlib.sha256(Path(spec.filling.file).read_bytes()).hexdigest()
     return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:16]
