@@ -39,9 +39,9 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from ..engine.state import record_layout
 from ..model.constants import derive
 from ..recording.atomic import DamagedFile, load_arrays, save_arrays, set_aside
-from ..engine.state import record_layout
 from .system import Geometry, build_engine
 
 
