@@ -9,8 +9,9 @@ ours with 1 and 2 threads (``taichi_dem.run --threads N``), LAMMPS with 1 and 2 
 (``mpirun -np N lmp``, the processor grid cut in x and y: ``processors * * 1``, since the
 default cuts z and leaves one rank all the grains of the bed). Each code's rate is its loop
 alone: ours the particle-steps/s the run records after its kernels compiled (the cache's
-rates.json), LAMMPS's its ``Loop time`` of the vibration. Prints one table (steps/s, particle-steps/s, µs per particle-step, and the
-ratio of the two codes at each count); run it on an otherwise idle machine.
+rates.json), LAMMPS's its ``Loop time`` of the vibration. Prints one table (steps/s,
+particle-steps/s, µs per particle-step, and the ratio of the two codes at each count); run
+it on an otherwise idle machine.
 """
 
 import argparse
