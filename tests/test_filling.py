@@ -47,6 +47,31 @@ def test_random_insertion_places_no_overlaps_and_no_wall_contacts():
     np.testing.assert_array_equal(x, insertion(spec, geo, 3000))  # seeded
 
 
+def test_a_periodic_cell_of_twice_the_side_has_four_times_the_area_and_its_own_packings():
+    """controls.periodic_cell_side (the twice-side periodic control of docs/RESULTS.md): the
+    cell's half side and area scale, insertion fills the wider cell, the spec refuses the
+    field without periodic boundaries, and its packings have keys of their own while the
+    default leaves every earlier key as it was."""
+    from taichi_dem.experiment.filling import cache_key
+
+    one = load_spec(QUICK, ["controls.periodic_lateral=true"])
+    two = load_spec(QUICK, ["controls.periodic_lateral=true", "controls.periodic_cell_side=2",
+                            "particles.count=30000"])  # four times the particles: the same bed height
+    g1, g2 = Geometry.of(one), Geometry.of(two)
+    assert g2.half_width == pytest.approx(2 * g1.half_width) and g2.lateral_reach == g2.half_width
+    assert g2.cross_section == pytest.approx(4 * g1.cross_section)
+    assert g1.cross_section == np.pi * g1.silo_radius**2  # the default: exactly the silo's area
+    assert g1.cross_section == pytest.approx((2 * g1.half_width) ** 2)
+    x = insertion(two, g2, 3000)
+    assert np.abs(x[:, :2]).max() > g1.half_width and np.abs(x[:, :2]).max() <= g2.half_width
+    with pytest.raises(Exception, match="periodic_cell_side"):
+        load_spec(QUICK, ["controls.periodic_cell_side=2", "particles.count=30000"])
+    explicit = load_spec(QUICK, ["controls.periodic_lateral=true", "controls.periodic_cell_side=1"])
+    wider = load_spec(QUICK, ["controls.periodic_lateral=true", "controls.periodic_cell_side=1.5",
+                               "particles.count=12000"])
+    assert cache_key(one) == cache_key(explicit) != cache_key(wider)
+
+
 def test_poured_random_bed_is_random(beds):
     bed = beds["random"]
     assert int(bed["bed_bulk_particles"]) > 1000

@@ -59,6 +59,8 @@ def cache_key(spec) -> str:
     keep["numerics"] = {k: data["numerics"][k] for k in ("dt_fraction", "skin_fraction", "contact_capacity", "seed",
                                                              "precision")}
     keep["periodic_lateral"] = data["controls"]["periodic_lateral"]
+    if data["controls"]["periodic_cell_side"] != 1.0:  # absent otherwise: the keys of earlier packings stay
+        keep["periodic_cell_side"] = data["controls"]["periodic_cell_side"]
     if data["controls"]["frictionless_fill"]:  # absent otherwise: the keys of earlier packings stay
         keep["frictionless_fill"] = data["controls"]["frictionless_silo"]
     keep["fill_format"] = FILL_FORMAT

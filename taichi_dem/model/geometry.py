@@ -10,7 +10,7 @@ class Geometry:
     """Derived sizes of the system [m]."""
 
     silo_radius: float
-    half_width: float  # periodic control: half the side of the square cell of the silo's area
+    half_width: float  # periodic control: half the side of the square cell (of the silo's area x cell_side²)
     tube_r_in: float
     tube_r_out: float
     tube_z_lo: float
@@ -18,20 +18,22 @@ class Geometry:
     bottom: float
     top: float
     periodic: bool
+    cell_side: float = 1.0  # periodic control: the cell's side over that of the square of the silo's area
 
     @classmethod
-    def from_sections(cls, silo, tube, periodic: bool) -> "Geometry":
+    def from_sections(cls, silo, tube, periodic: bool, cell_side: float = 1.0) -> "Geometry":
         r_in = 0.5 * tube.inner_diameter
         return cls(silo_radius=0.5 * silo.diameter,
-                   half_width=0.5 * math.sqrt(math.pi / 4.0) * silo.diameter,
+                   half_width=0.5 * math.sqrt(math.pi / 4.0) * silo.diameter * cell_side,
                    tube_r_in=r_in, tube_r_out=r_in + tube.wall_thickness,
                    tube_z_lo=tube.bottom, tube_z_hi=tube.bottom + tube.length,
-                   bottom=silo.bottom, top=silo.bottom + silo.height, periodic=periodic)
+                   bottom=silo.bottom, top=silo.bottom + silo.height, periodic=periodic, cell_side=cell_side)
 
     @classmethod
     def of(cls, spec) -> "Geometry":
         spec.require_system()
-        return cls.from_sections(spec.silo, spec.tube, spec.controls.periodic_lateral)
+        return cls.from_sections(spec.silo, spec.tube, spec.controls.periodic_lateral,
+                                 spec.controls.periodic_cell_side)
 
     @property
     def lateral_reach(self) -> float:
@@ -40,8 +42,9 @@ class Geometry:
 
     @property
     def cross_section(self) -> float:
-        """Area of the silo's cross-section (the periodic cell has the same area) [m^2]."""
-        return math.pi * self.silo_radius**2
+        """Area of the silo's cross-section, or of the periodic cell (cell_side² times it) [m^2]."""
+        area = math.pi * self.silo_radius**2
+        return area * self.cell_side**2 if self.periodic else area
 
     @property
     def tube_wall_area(self) -> float:

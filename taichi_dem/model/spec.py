@@ -180,6 +180,9 @@ class Controls(_Strict):
     )
     periodic_lateral: bool = Field(default=False,
         description="periodic x, y boundaries (square cell of the silo's area) instead of the side wall")
+    periodic_cell_side: float = Field(default=1.0, gt=0, le=10,
+        description="periodic_lateral: the cell's side in units of the side of the square of the silo's area "
+                    "(1: the silo's area; 2: four times it, twice the distance from the tube to its images)")
     frictionless_fill: bool = Field(default=False,
         description="pour and settle the bed with frictionless_silo's walls already frictionless (default: the "
                     "baseline's bed, the walls freed when the vibration starts)")
@@ -188,6 +191,12 @@ class Controls(_Strict):
     @classmethod
     def _frictionless_bool(cls, value):
         return {True: "both", False: "none"}.get(value, value) if isinstance(value, bool) else value
+
+    @model_validator(mode="after")
+    def _cell_side_periodic(self):
+        if self.periodic_cell_side != 1.0 and not self.periodic_lateral:
+            raise ValueError("periodic_cell_side: only with controls.periodic_lateral = true")
+        return self
 
 
 class Filling(_Strict):
@@ -291,7 +300,8 @@ class RunSpec(_Strict):
     def _geometry_fits(self):
         d = self.particles.diameter
         if self.tube is not None and self.silo is not None:
-            geo = Geometry.from_sections(self.silo, self.tube, self.controls.periodic_lateral)
+            geo = Geometry.from_sections(self.silo, self.tube, self.controls.periodic_lateral,
+                                         self.controls.periodic_cell_side)
             if geo.lateral_reach - geo.tube_r_out < d:
                 raise ValueError(f"tube.inner_diameter/wall_thickness: the tube (outer radius {geo.tube_r_out:g} m) "
                                  f"leaves less than one particle diameter to the silo wall ({geo.lateral_reach:g} m)")
@@ -343,7 +353,8 @@ class RunSpec(_Strict):
 
     def estimated_bed_top(self) -> float:
         """z of the bed top for the particle count at solid fraction 0.6 (docs/MODEL.md §5)."""
-        geo = Geometry.from_sections(self.silo, self.tube, self.controls.periodic_lateral)
+        geo = Geometry.from_sections(self.silo, self.tube, self.controls.periodic_lateral,
+                                     self.controls.periodic_cell_side)
         d = self.particles.diameter
         return geo.fill_height(self.particles.count * math.pi * d**3 / 6.0 / 0.6)
 
