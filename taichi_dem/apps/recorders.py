@@ -249,13 +249,27 @@ class Frames(Recorder):
         return k0 // self.every + 1
 
 
-def snapshot_due(run, k: int) -> bool:
-    return k % run.sched.snapshot_every == 0
+class OnSnapshots(Recorder):
+    """A file written with every snapshot (output.snapshot_every_periods) and at the end,
+    after the last checkpoint (so that an extension drops it): ``take(f)`` writes one."""
+
+    def take(self, f) -> None:
+        raise NotImplementedError
+
+    def record(self, f, k):
+        if k % self.run.sched.snapshot_every == 0:
+            self.take(f)
+
+    def ended(self, f, k):
+        if k % self.run.sched.snapshot_every:
+            self.take(f)
+
+    def kept(self, k0, ckpt):
+        return int(ckpt["snapshots"])
 
 
-class Snapshots(Recorder):
-    """snapshots.nc: every particle's state every output.snapshot_every_periods, and at the
-    end (after the last checkpoint, so that an extension drops it)."""
+class Snapshots(OnSnapshots):
+    """snapshots.nc: every particle's state, with every snapshot."""
 
     file = "snapshots"
 
@@ -272,22 +286,11 @@ class Snapshots(Recorder):
                  vx=st["v"][:, 0], vy=st["v"][:, 1], vz=st["v"][:, 2], wx=st["w"][:, 0], wy=st["w"][:, 1],
                  wz=st["w"][:, 2], contacts=engine.contact_counts(st))
 
-    def record(self, f, k):
-        if snapshot_due(self.run, k):
-            self.take(f)
-
-    def ended(self, f, k):
-        if not snapshot_due(self.run, k):
-            self.take(f)
-
     def state(self):
         return {"snapshots": np.int64(len(self.run.files[self.file]))}
 
-    def kept(self, k0, ckpt):
-        return int(ckpt["snapshots"])
 
-
-class Contacts(Recorder):
+class Contacts(OnSnapshots):
     """contacts.nc: the contact network (pairs and wall contacts, their forces) with every
     snapshot."""
 
@@ -310,17 +313,6 @@ class Contacts(Recorder):
         vectors = {name: net.pop(name) for name in ("wall_point", "wall_force")}
         f.append(snapshot=len(f), time=engine.time, pairs=len(net["pair_i"]), wall_contacts=len(net["wall_particle"]),
                  **net, **{f"{name}_{c}": val[:, k] for name, val in vectors.items() for k, c in enumerate("xyz")})
-
-    def record(self, f, k):
-        if snapshot_due(self.run, k):
-            self.take(f)
-
-    def ended(self, f, k):
-        if not snapshot_due(self.run, k):
-            self.take(f)
-
-    def kept(self, k0, ckpt):
-        return int(ckpt["snapshots"])
 
 
 # in the order the run drives them: the tracers choose from the sample before, the time
