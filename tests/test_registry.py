@@ -104,3 +104,5 @@ def test_disk_estimate_matches_a_written_run(analysis_run):
     for name, within in (("snapshots.nc", 1.5), ("timeseries.nc", 3.0), ("tracers.nc", 3.0)):  # small files:
         written = (analysis_run / name).stat().st_size  # HDF5's chunks and metadata dominate
         assert written / within < disk[name] < written * within, (name, disk[name], written)
+    checkpoint = (analysis_run / "checkpoint.npz").stat().st_size  # the particle state and slots, counted
+    assert checkpoint / 1.5 < disk["checkpoint.npz (x 2)"] / 2 < checkpoint, checkpoint  # from the layout

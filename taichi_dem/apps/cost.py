@@ -22,10 +22,6 @@ from ..recording.variables import OPTIONAL, of_file
 
 RATES = "rates.json"
 DAY = 86400.0
-# bytes per particle of the state a checkpoint holds (engine.get_state): x, v, w, f, t, x_ref
-# (3 float64 each), radius, mass, inertia, the wall history (3 x 3), the order and the count
-_PER_PARTICLE = 6 * 3 * 8 + 3 * 8 + 9 * 8 + 4 + 4
-_PER_SLOT = 4 + 3 * 8  # a contact slot: partner index and its history (3 float64)
 _DTYPE_BYTES = {"f8": 8, "i8": 8, "f4": 4, "i4": 4, "i2": 2}
 _CHUNK_MIN, _HEADER = 8192, 16384  # NetCDF-4/HDF5: a variable's first chunk, the file's metadata
 
@@ -60,9 +56,19 @@ def slots_per_particle(arch: str) -> int:
 
 
 def memory_bytes(spec, slots: int) -> int:
-    """The particle state and contact slots (the engine's large arrays; the cell grid, the
-    kernels and Python add tens of MB)."""
-    return spec.particles.count * (_PER_PARTICLE + slots * _PER_SLOT)
+    """The particle state and contact slots as a checkpoint holds them (engine.get_state,
+    counted from the spec's checkpoint layout, recording/layout.py): the per-particle record
+    (float64), the rebuild reference position (3 float64), the wall history (its slots x the
+    law's history width, float64), the memory order and the slot count (int32), and per slot
+    the partner (int32) and its history. The engine's other arrays (the cell grid), the
+    kernels and Python add tens of MB."""
+    from ..experiment.system import checkpoint_layout
+
+    layout = checkpoint_layout(spec)
+    width = layout["contacts"]["width"]
+    record = sum(8 * w for w, _ in layout["particles"].values())
+    per_particle = record + 3 * 8 + layout["contacts"]["wall_slots"] * width * 8 + 4 + 4
+    return spec.particles.count * (per_particle + slots * (4 + width * 8))
 
 
 def disk_bytes(spec, plan: Plan, slots: int) -> dict[str, int | None]:
