@@ -25,22 +25,18 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
-sys.path.insert(0, str(REPO / "validation" / "lammps"))
+sys.path.insert(0, str(REPO / "validation" / "lammps"))  # crosscheck.py
 
 NOROLL = ["friction.particle_particle.rolling=0", "friction.particle_wall.rolling=0"]
 
 
 def ours(spec_file: Path, state: Path, out: Path, periods: float, threads: int) -> dict:
     """Our run of ``periods`` from ``state``, with ``threads``: its loop's rate."""
-    from taichi_variant import cache_start_state
-
     from taichi_dem.apps.cost import read_rates
-    from taichi_dem.model.spec import load_spec
 
-    sets = [*NOROLL, f"vibration.periods={periods}", "output.tracer_periods=[0]"]
-    cache = out / f"cache_t{threads}"
-    cache.mkdir(parents=True, exist_ok=True)
-    cache_start_state(load_spec(spec_file, sets), state, cache)
+    sets = [*NOROLL, f"vibration.periods={periods}", "output.tracer_periods=[0]", "filling.method=state",
+            f"filling.file={state.resolve()}"]
+    cache = out / f"cache_t{threads}"  # for the rate the run records
     run_dir = out / f"ours_t{threads}"
     cmd = [sys.executable, "-m", "taichi_dem.run", str(spec_file), "--out", str(run_dir), "--threads", str(threads),
            "--cache", str(cache), "-q", "--force", *[a for kv in sets for a in ("--set", kv)]]

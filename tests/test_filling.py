@@ -127,3 +127,27 @@ def test_a_bad_packing_file_is_refused_naming_the_field(tmp_path, cache_dir):
     bad = load_spec(TINY, ["filling.method=file", f"filling.file={tmp_path / 'bad.csv'}", "filling.level=false"])
     with pytest.raises(FillError, match=r"filling.file: .*overlap"):
         fill(bad, tmp_path / "cache")
+
+
+def test_a_state_file_starts_the_bed_as_it_is(tmp_path, cache_dir):
+    """filling.method = state: the x, v, w of an .npz (here a cached packing of the quick
+    baseline), not settled, every contact history empty; a state of another size is refused
+    naming filling.file."""
+    from taichi_dem.experiment.filling import FillError, check_inputs
+
+    source = fill(load_spec(QUICK), cache_dir)
+    path = tmp_path / "state.npz"
+    at_rest = np.zeros_like(source["v"])  # at rest, the t = 0 force evaluation slips no contact
+    np.savez(path, x=source["x"], v=at_rest, w=at_rest, radius=source["radius"])
+    spec = load_spec(QUICK, ["filling.method=state", f"filling.file={path}"])
+    check_inputs(spec)
+    start = fill(spec, tmp_path / "unused_cache")
+    np.testing.assert_array_equal(start["x"], source["x"])  # as given: not settled
+    np.testing.assert_array_equal(start["v"], at_rest)
+    assert source["contact_history"].any()  # the cached bed's own history is not carried over
+    assert not start["contact_history"].any() and not start["wall_history"].any()
+    assert not (tmp_path / "unused_cache").exists() or not list((tmp_path / "unused_cache").iterdir())
+    assert "bed_surface_inside_m" in start
+    np.savez(path, x=source["x"][:-1])
+    with pytest.raises(FillError, match="filling.file"):
+        check_inputs(spec)

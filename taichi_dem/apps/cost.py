@@ -156,7 +156,7 @@ def estimate(spec, plan: Plan, key: dict, cache_dir: Path, poured: bool) -> Esti
         seconds += vib["startup_s"]
         how += f", {vib['startup_s']:.0f} s of start-up"
     if poured:
-        how += "; the packing is cached"
+        how += "; no pour (the packing is cached, or filling.method = state)"
     else:
         pour = nearest(records, key, plan.particles, "pour_s_per_particle")
         if pour is None:
@@ -190,10 +190,11 @@ def size(n: int | None) -> str:
 
 
 def packing_cached(spec, cache_dir: Path) -> bool:
-    """Whether the filling cache already holds this spec's packing (no pour to pay)."""
+    """Whether there is no pour to pay: the filling cache holds this spec's packing, or the
+    run starts from a given state (filling.method = state)."""
     from ..experiment.filling import cache_key
 
-    return (Path(cache_dir) / f"fill-{cache_key(spec)}.npz").exists()
+    return spec.filling.method == "state" or (Path(cache_dir) / f"fill-{cache_key(spec)}.npz").exists()
 
 
 def report(spec, arch: str, threads: int | None, cache_dir: Path) -> tuple[str, Estimate]:

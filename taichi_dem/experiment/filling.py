@@ -10,7 +10,11 @@
      into a crystal (layers 0.6 d apart), kept for comparison only;
    - ``file``: the packing in ``filling.file`` (taichi_dem/experiment/packing_files.py), validated
      (inside the walls, overlaps below ``filling.max_overlap`` d, the spec's diameter),
-     then settled.
+     then settled;
+   - ``state``: the state (x, v, w) in the .npz ``filling.file`` (``read_state``), used as it
+     is: no pour, no settling, no levelling, every contact history empty (what another code
+     settled, or another run's bed under this run's law); steps 2–3 are skipped and the
+     cache is not used.
    ``count * (1 + filling.extra_fraction)`` spheres are poured when the bed is levelled.
 2. Level (``filling.level``): keep the ``count`` lowest particles. The cut is one plane, so
    the free surfaces inside and outside the tube are at the same height, as in the paper.
@@ -66,7 +70,7 @@ def cache_key(spec) -> str:
     keep["fill_format"] = FILL_FORMAT
     keep["code_version"] = __version__  # a packing made by another version of the code is not reused
     keep["particle_record"] = record_layout()  # nor one made by code with another per-particle record
-    if spec.filling.method == "file":
+    if spec.filling.method in ("file", "state"):
         keep["file_sha256"] = hashlib.sha256(Path(spec.filling.file).read_bytes()).hexdigest()
     return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -215,10 +219,35 @@ def starting_positions(spec, geo: Geometry, n: int, progress=None) -> np.ndarray
     return x  # Engine.set_state wraps periodic axes into the cell
 
 
+def read_state(spec) -> dict:
+    """x, v, w of method state from the .npz ``filling.file`` (v and w zero where it has
+    none); FillError naming filling.file if it cannot be read, lacks x, holds another number
+    of particles than particles.count, or radii other than the spec's."""
+    path = spec.filling.file
+    try:
+        with np.load(path) as d:
+            arrays = {k: np.asarray(d[k], dtype=np.float64) for k in ("x", "v", "w", "radius") if k in d.files}
+    except (OSError, ValueError, EOFError) as err:
+        raise FillError(f"filling.file: cannot read {path} as an .npz state ({err})") from None
+    n = spec.particles.count
+    if "x" not in arrays or arrays["x"].shape != (n, 3):
+        shape = arrays["x"].shape if "x" in arrays else "no x"
+        raise FillError(f"filling.file: {path} must hold x of shape ({n}, 3) for particles.count = {n}, not {shape}")
+    for name in ("v", "w"):
+        if arrays.get(name, np.zeros((n, 3))).shape != (n, 3):
+            raise FillError(f"filling.file: {path}: {name} is not of shape ({n}, 3)")
+    radius = 0.5 * spec.particles.diameter
+    if "radius" in arrays and not np.allclose(arrays["radius"], radius, rtol=1e-9, atol=0.0):
+        raise FillError(f"filling.file: {path}: radii other than particles.diameter / 2 = {radius:g} m")
+    return {"x": arrays["x"], "v": arrays.get("v", np.zeros((n, 3))), "w": arrays.get("w", np.zeros((n, 3)))}
+
+
 def check_inputs(spec) -> None:
-    """Read and check the spec's packing file now (method file), so that a bad one is a
-    FillError naming filling.file before anything is written, not when the bed is made."""
-    if spec.filling.method == "file":
+    """Read and check the spec's packing file now (method file or state), so that a bad one
+    is a FillError naming filling.file before anything is written, not when the bed is made."""
+    if spec.filling.method == "state":
+        read_state(spec)
+    elif spec.filling.method == "file":
         try:
             cache_key(spec)
         except OSError as err:
@@ -262,6 +291,8 @@ def fill(spec, cache_dir: Path | None = None, progress=None, warn=_stderr) -> di
         key = cache_key(spec)
     except OSError as err:
         raise FillError(f"filling.file: cannot read {spec.filling.file} ({err.strerror})") from None
+    if spec.filling.method == "state":
+        return start_state(spec, progress)
     path = cache_dir / f"fill-{key}.npz"
     cached = read_cache(path, warn)
     if cached is not None:
@@ -293,6 +324,19 @@ def fill(spec, cache_dir: Path | None = None, progress=None, warn=_stderr) -> di
         progress("bed: " + ", ".join(f"{k[4:]} {float(v):.4g}" for k, v in state.items() if k.startswith("bed_")))
     if write_cache(path, state, warn) and progress:
         progress(f"filling: packing cached as {path}")
+    return state
+
+
+def start_state(spec, progress=None) -> dict:
+    """Method state: the state in filling.file as it is (contact history empty), measured."""
+    st = read_state(spec)
+    consts, geo = derive(spec), Geometry.of(spec)
+    bed = build_engine(spec, spec.particles.count, vibrating=False, consts=consts)
+    bed.set_state(st["x"], st["v"], st["w"], consts=consts)  # clears all contact history
+    state = {**bed.get_state(), **measure_bed(bed, spec, geo, consts)}
+    if progress:
+        progress(f"bed (the state in {spec.filling.file}): " + ", ".join(
+            f"{k[4:]} {float(v):.4g}" for k, v in state.items() if k.startswith("bed_")))
     return state
 
 

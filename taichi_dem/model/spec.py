@@ -202,11 +202,13 @@ class Controls(_Strict):
 class Filling(_Strict):
     """The initial bed (tube at rest; taichi_dem/experiment/filling.py)."""
 
-    method: Literal["random", "lattice", "file"] = Field(
+    method: Literal["random", "lattice", "file", "state"] = Field(
         default="random",
         description="random: random sequential insertion at insertion_fraction, poured; lattice: a "
                     "jittered staggered lattice, poured (settles into a crystal); file: the packing in "
-                    "filling.file, settled",
+                    "filling.file, settled; state: the positions and velocities (x, v, w) in filling.file, "
+                    "an .npz (a packing-cache entry, a checkpoint, another code's settled state), started "
+                    "from as they are: not settled, not levelled, every contact history empty",
     )
     insertion_fraction: float = Field(default=0.3, gt=0, le=0.35,
         description="solid fraction of the random insertion before pouring")
@@ -229,8 +231,8 @@ class Filling(_Strict):
 
     @model_validator(mode="after")
     def _file_given(self):
-        if self.method == "file" and not self.file:
-            raise ValueError("filling.file: required with filling.method = file")
+        if self.method in ("file", "state") and not self.file:
+            raise ValueError(f"filling.file: required with filling.method = {self.method}")
         return self
 
 

@@ -13,8 +13,7 @@ a spec setting or a start state, run by the working tree's ``taichi_dem.run``.
 The reference run's spec.json is run with the variant's override. Its settled bed comes from
 a private copy of the filling cache (so both variants start from the reference run's state,
 bit for bit, where the current code gives the reference run's bits), or with ``--state``
-from NPZ, written into that private cache as the spec's entry (its bed measured by the run's
-own rules).
+from NPZ (``filling.method = state``: the state as it is, contact history empty).
 
 Example::
 
@@ -28,35 +27,9 @@ import shutil
 import sys
 from pathlib import Path
 
-import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-from taichi_dem.model.spec import load_spec  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the working tree's taichi_dem
 
 SLIP = {"ours": "history", "lammps": "history_lammps_slip"}
-
-
-def cache_start_state(spec, npz: Path, cache: Path) -> Path:
-    """Write the state in ``npz`` (x, v, w; all contact history empty) as ``spec``'s cached
-    bed in ``cache``, with the bed's measures, and return its path."""
-    from taichi_dem.engine.backend import init
-    from taichi_dem.experiment.filling import cache_key, measure_bed, write_cache
-    from taichi_dem.experiment.system import Geometry, build_engine
-    from taichi_dem.model.constants import derive
-
-    with np.load(npz) as d:
-        x, v, w = d["x"], d["v"], d["w"]
-    if len(x) != spec.particles.count:
-        raise SystemExit(f"{npz}: {len(x)} particles, the spec asks for {spec.particles.count}")
-    init("cpu")  # the bed is measured on the CPU; the run initialises its own backend
-    consts = derive(spec)
-    engine = build_engine(spec, len(x), vibrating=False, consts=consts)
-    engine.set_state(x, v, w, consts=consts)  # clears all contact history
-    state = {**engine.get_state(), **measure_bed(engine, spec, Geometry.of(spec), consts)}
-    path = cache / f"fill-{cache_key(spec)}.npz"
-    if not write_cache(path, state, warn=print):
-        raise SystemExit(f"{path}: could not be written")
-    return path
 
 
 def main() -> None:
@@ -73,16 +46,15 @@ def main() -> None:
     args = ap.parse_args()
     spec_file = Path(args.ref) / "spec.json"
     overrides = [f"contact.tangential={SLIP[args.slip]}", *args.overrides]
-    cache = Path(args.scratch) / ("state-" + args.state.stem if args.state else "cache")
+    if args.state:
+        overrides += ["filling.method=state", f"filling.file={args.state.resolve()}"]
+    cache = Path(args.scratch)
     cache.mkdir(parents=True, exist_ok=True)
     os.environ.setdefault("TI_SKIP_VERSION_CHECK", "1")
-    if args.state:
-        print(f"start state {args.state} -> {cache_start_state(load_spec(spec_file, overrides), args.state, cache)}")
-    else:
-        from taichi_dem.experiment.filling import default_cache_dir
-        for f in default_cache_dir().glob("fill-*.npz"):
-            if not (cache / f.name).exists():
-                shutil.copy2(f, cache / f.name)
+    from taichi_dem.experiment.filling import default_cache_dir
+    for f in default_cache_dir().glob("fill-*.npz"):
+        if not (cache / f.name).exists():
+            shutil.copy2(f, cache / f.name)
     from taichi_dem.apps.run import main as run_main
     extra = [a for kv in overrides for a in ("--set", kv)]
     sys.exit(run_main([str(spec_file), "--out", args.out, "--threads", str(args.threads),
