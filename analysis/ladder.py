@@ -1,0 +1,227 @@
+"""``python -m analysis.ladder --rung BASELINES CONTROLS [--rung ...] [--target 13.3]`` — a
+convergence ladder in grain size (issue: toward the paper's own system): rungs of the same
+silo, tube and drive with grains of different diameter d, each a baseline and its control
+(comma-separated run directories: independent pours of the rung), against tube/d.
+
+Per rung: tube/d; the baseline's inventory rise (Eq. 29) and period-mean H_c − H_bed in mm
+and in d, as means over ten-period blocks (``--block``); its stage sequence (the report's
+detector, docs/MODEL.md §10.2) and the start of its first period-doubling stage with the
+detector's uncertainty; the control's residual rise over the last ``--last`` periods by three
+measures (inventory, period mean, at the drive's lowest point); the wall time per period
+and particle-steps/s of each run (analysis.ensemble). Several pours of a rung give the mean
+and its standard error.
+
+The extrapolation to the paper's tube/d (``--target``, 13.3: an 8 mm tube and 0.6 mm grains)
+is a least-squares line in d/tube (the grain size relative to the tube, which vanishes in
+the continuum limit), weighted by the rungs' standard errors where every rung has one, with
+the standard error of the line's value at the target from its covariance; with two rungs the
+line passes through both and carries no uncertainty, which the table says. ``--figure``
+draws each quantity against tube/d with the line and its band.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .ensemble import per_period, seconds_per_period
+from .load import load_run
+
+
+def tube_over_d(run) -> float:
+    return run.spec["tube"]["inner_diameter"] / run.spec["particles"]["diameter"]
+
+
+def block_means(table: pd.DataFrame, column: str, block: int) -> dict[str, float]:
+    """Means of ``column`` over whole blocks of ``block`` periods ('1–10', '11–20', ...)."""
+    out = {}
+    for start in range(1, len(table) - block + 2, block):
+        rows = table[(table.period >= start) & (table.period < start + block)]
+        out[f"{start}–{start + block - 1}"] = float(rows[column].mean())
+    return out
+
+
+def doubling_onset(stages: list) -> tuple[float, float]:
+    """(start, uncertainty) [s] of the first period-doubling stage; NaNs if there is none."""
+    for st in stages:
+        if st.name.startswith("period-doubling"):
+            return st.start, st.uncertainty
+    return float("nan"), float("nan")
+
+
+def mean_and_error(values) -> tuple[float, float]:
+    """Mean and its standard error (NaN for one value)."""
+    x = np.asarray([v for v in values if np.isfinite(v)], dtype=float)
+    if not len(x):
+        return float("nan"), float("nan")
+    return float(x.mean()), float(x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else float("nan")
+
+
+def extrapolate(tube_d, values, errors, target: float) -> tuple[float, float]:
+    """The least-squares line value = a + b · (d/tube) at tube/d = ``target``, and its standard
+    error: weighted by 1/error² where every error is finite and positive, else unweighted with
+    the residual variance; NaN error with two rungs (the line is exact), NaN value with fewer."""
+    x = 1.0 / np.asarray(tube_d, dtype=float)
+    y = np.asarray(values, dtype=float)
+    e = np.asarray(errors, dtype=float)
+    keep = np.isfinite(x) & np.isfinite(y)
+    x, y, e = x[keep], y[keep], e[keep]
+    if len(x) < 2 or np.ptp(x) == 0:
+        return float("nan"), float("nan")
+    a = np.c_[np.ones_like(x), x]
+    weighted = bool(np.all(np.isfinite(e) & (e > 0)))
+    w = 1.0 / e**2 if weighted else np.ones_like(x)
+    cov = np.linalg.inv(a.T @ (a * w[:, None]))
+    coef = cov @ (a.T @ (w * y))
+    at = np.array([1.0, 1.0 / target])
+    value = float(at @ coef)
+    if weighted:
+        var = float(at @ cov @ at)
+    elif len(x) > 2:
+        resid = y - a @ coef
+        var = float(at @ cov @ at) * float(resid @ resid) / (len(x) - 2)
+    else:
+        return value, float("nan")
+    return value, float(np.sqrt(var))
+
+
+def run_row(run, block: int, last: int) -> dict:
+    """One run's numbers: blocks of the baseline measures, the control measures over the last
+    ``last`` whole periods, the stage sequence, the doubling onset and the cost."""
+    from .report import summarize
+
+    table, d, T = per_period(run), run.diameter, run.period
+    row = {"run": run.path.name, "tube/d": tube_over_d(run), "d [mm]": d * 1e3, "periods": len(table)}
+    for label, column in (("inventory rise", "inventory rise [d]"), ("rise", "rise [d]")):
+        for blk, value in block_means(table, column, block).items():
+            row[f"{label} {blk} T [d]"] = value
+            row[f"{label} {blk} T [mm]"] = value * d * 1e3
+    tail = table[table.period > len(table) - last]
+    for label, column in (("inventory", "inventory rise [d]"), ("period mean", "rise [d]"),
+                          ("lowest point", "rise at lowest [d]")):
+        row[f"last {last} T, {label} [d]"] = float(tail[column].mean()) if len(tail) == last else float("nan")
+    stages = summarize(run)[1]
+    onset, err = doubling_onset(stages)
+    row["doubling from [T]"], row["± [T]"] = onset / T, err / T
+    row["stages"] = ", ".join(f"{st.name} {st.start / T:.0f}–{st.end / T:.0f}" for st in stages)
+    sec = seconds_per_period(run.path)
+    steps = T / run.series.attrs.get("dt_s", float("nan"))
+    row["wall per period [s]"] = sec
+    row["particle-steps/s"] = steps * run.spec["particles"]["count"] / sec
+    return row
+
+
+def ladder(rungs: list[tuple[list, list]], block: int, last: int) -> pd.DataFrame:
+    """Per rung and role (baseline, control): the mean and standard error over its pours of
+    every numeric entry of ``run_row``; the stage sequences joined."""
+    rows = []
+    for baselines, controls in rungs:
+        for role, runs in (("baseline", baselines), ("control", controls)):
+            per_run = pd.DataFrame([run_row(r, block, last) for r in runs])
+            out = {"role": role, "pours": len(runs), "runs": ", ".join(per_run["run"]),
+                   "stages": " | ".join(per_run["stages"])}
+            for column in per_run.columns.drop(["run", "stages"]):
+                out[column], out[column + " ±"] = mean_and_error(per_run[column].astype(float))
+            rows.append(out)
+    return pd.DataFrame(rows)
+
+
+QUANTITIES = {"baseline": ["inventory rise {blk} T [d]", "rise {blk} T [d]", "doubling from [T]"],
+              "control": ["last {last} T, inventory [d]", "last {last} T, period mean [d]",
+                          "last {last} T, lowest point [d]"]}
+
+
+def extrapolations(table: pd.DataFrame, target: float, block: int, last: int) -> pd.DataFrame:
+    """Each quantity of QUANTITIES extrapolated to tube/d = target (``extrapolate``)."""
+    rows = []
+    for role, names in QUANTITIES.items():
+        part = table[table.role == role]
+        columns = []
+        for name in names:
+            if "{blk}" in name:
+                columns += [c for c in part.columns if c.startswith(name.split("{blk}")[0])
+                            and c.endswith(name.split("{blk}")[1]) and not c.endswith("±")]
+            else:
+                columns.append(name.format(last=last))
+        for column in columns:
+            if column not in part:
+                continue
+            value, err = extrapolate(part["tube/d"], part[column], part[column + " ±"], target)
+            rows.append({"role": role, "quantity": column, "rungs": int(part[column].notna().sum()),
+                         f"at tube/d = {target:g}": value, "±": err})
+    return pd.DataFrame(rows)
+
+
+def markdown(table: pd.DataFrame, extra: pd.DataFrame) -> str:
+    def cell(value, err) -> str:
+        if isinstance(value, str):
+            return value
+        if not np.isfinite(value):
+            return "–"
+        return f"{value:.3g} ± {err:.2g}" if np.isfinite(err) and err > 0 else f"{value:.3g}"
+
+    numeric = [c for c in table.columns if not c.endswith("±") and c not in ("role", "runs", "stages", "pours")]
+    lines = ["| role | pours | " + " | ".join(numeric) + " |", "|" + "---|" * (len(numeric) + 2)]
+    for _, r in table.iterrows():
+        lines.append(f"| {r['role']} | {r['pours']} | " + " | ".join(cell(r[c], r[c + ' ±']) for c in numeric) + " |")
+    lines += ["", "Stages (each pour): " + "; ".join(f"tube/d {r['tube/d']:.3g} {r['role']}: {r['stages']}"
+                                                   for _, r in table.iterrows()), ""]
+    if len(extra):
+        target = [c for c in extra.columns if c.startswith("at tube/d")][0]
+        lines += [f"| role | quantity | rungs | {target} |", "|---|---|---|---|"]
+        for _, r in extra.iterrows():
+            note = ("" if np.isfinite(r["±"]) else " (fewer than two rungs: no line)" if not np.isfinite(r[target])
+                    else " (two rungs: the line is exact, no uncertainty)")
+            lines.append(f"| {r['role']} | {r['quantity']} | {r['rungs']} | {cell(r[target], r['±'])}{note} |")
+    return "\n".join(lines)
+
+
+def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = [("baseline", c) for c in table.columns if c.startswith("inventory rise") and c.endswith("[d]")]
+    panels += [("control", f"last {last} T, inventory [d]"), ("baseline", "doubling from [T]")]
+    fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.4), squeeze=False)
+    grid = np.linspace(min(table["tube/d"].min(), target) * 0.95, max(table["tube/d"].max(), target) * 1.05, 50)
+    for ax, (role, column) in zip(axes[0], panels):
+        part = table[table.role == role]
+        ax.errorbar(part["tube/d"], part[column], yerr=part[column + " ±"].fillna(0), fmt="o", capsize=3)
+        fit = [extrapolate(part["tube/d"], part[column], part[column + " ±"], g) for g in grid]
+        values, errs = np.array(fit).T
+        ax.plot(grid, values, "-", lw=1)
+        if np.isfinite(errs).any():
+            ax.fill_between(grid, values - errs, values + errs, alpha=0.2)
+        ax.axvline(target, color="grey", lw=0.8, ls="--")
+        ax.set_xlabel("tube / d")
+        ax.set_title(f"{role}: {column}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--rung", nargs=2, action="append", required=True, metavar=("BASELINES", "CONTROLS"),
+                    help="comma-separated run directories of one grain size: its baselines, its controls")
+    ap.add_argument("--target", type=float, default=13.3, help="tube/d to extrapolate to (the paper's: 13.3)")
+    ap.add_argument("--block", type=int, default=10, help="periods per block of the baseline's rise")
+    ap.add_argument("--last", type=int, default=5, help="the control's last periods")
+    ap.add_argument("--figure", type=Path, default=None)
+    args = ap.parse_args(argv)
+    rungs = [([load_run(Path(p)) for p in b.split(",")], [load_run(Path(p)) for p in c.split(",")])
+             for b, c in args.rung]
+    table = ladder(rungs, args.block, args.last)
+    extra = extrapolations(table, args.target, args.block, args.last)
+    print(markdown(table, extra))
+    if args.figure:
+        figure(table, args.target, args.figure, args.block, args.last)
+        print(f"wrote {args.figure}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,52 @@
+"""The convergence ladder's analysis (analysis/ladder.py): blocks, the doubling onset, the
+extrapolation to the paper's tube/d, and the command on a run."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis import ladder
+from analysis.stages import Stage
+
+
+def test_the_line_in_d_over_tube_recovers_a_known_limit():
+    tube_d = np.array([6.67, 8.0, 9.4])
+    truth = lambda td: 120.0 - 300.0 / td  # noqa: E731  a rise that grows toward the continuum
+    value, err = ladder.extrapolate(tube_d, truth(tube_d), [np.nan] * 3, 13.3)
+    assert value == pytest.approx(truth(13.3), rel=1e-12) and err == pytest.approx(0.0, abs=1e-9)
+
+
+def test_the_weighted_line_and_its_error_are_those_of_a_weighted_least_squares_fit():
+    tube_d = np.array([6.67, 8.0, 9.4, 11.0])
+    y = np.array([70.0, 80.0, 86.0, 95.0])
+    e = np.array([2.0, 3.0, 1.5, 4.0])
+    value, err = ladder.extrapolate(tube_d, y, e, 13.3)
+    coef, cov = np.polyfit(1.0 / tube_d, y, 1, w=1.0 / e, cov="unscaled")
+    at = np.array([1.0 / 13.3, 1.0])
+    assert value == pytest.approx(at @ coef, rel=1e-10)
+    assert err == pytest.approx(np.sqrt(at @ cov @ at), rel=1e-8)
+
+
+def test_two_rungs_give_the_exact_line_without_an_error_and_one_gives_nothing():
+    value, err = ladder.extrapolate([6.67, 8.0], [70.0, 80.0], [1.0, np.nan], 13.3)
+    slope = (80.0 - 70.0) / (1 / 8.0 - 1 / 6.67)
+    assert value == pytest.approx(70.0 + slope * (1 / 13.3 - 1 / 6.67)) and np.isnan(err)
+    assert all(np.isnan(ladder.extrapolate([6.67], [70.0], [1.0], 13.3)))
+
+
+def test_blocks_and_the_doubling_onset():
+    table = pd.DataFrame({"period": np.arange(1, 24), "x": np.arange(1, 24, dtype=float)})
+    assert ladder.block_means(table, "x", 10) == {"1–10": 5.5, "11–20": 15.5}  # 21–23: not a whole block
+    stages = [Stage("inertial", 0.0, 0.2), Stage("periodic rising", 0.2, 0.5),
+              Stage("period-doubling rising", 0.5, 2.0, 0.3)]
+    assert ladder.doubling_onset(stages) == (0.5, 0.3)
+    assert all(np.isnan(ladder.doubling_onset(stages[:2])))
+    assert ladder.mean_and_error([1.0, 3.0]) == (2.0, 1.0) and np.isnan(ladder.mean_and_error([2.0])[1])
+
+
+def test_the_command_on_one_rung_says_it_cannot_extrapolate(analysis_run, capsys, tmp_path):
+    assert ladder.main(["--rung", str(analysis_run), str(analysis_run), "--block", "1", "--last", "1",
+                        "--figure", str(tmp_path / "ladder.png")]) == 0
+    out = capsys.readouterr().out
+    assert "| baseline | 1 |" in out and "| control | 1 |" in out
+    assert "fewer than two rungs" in out and (tmp_path / "ladder.png").stat().st_size > 0
