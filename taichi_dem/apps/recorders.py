@@ -22,12 +22,14 @@ recorder here, listed in ``RECORDERS``; nothing in run.py. The files a spec asks
 """
 
 import math
+from abc import ABC, abstractmethod
 
 import numpy as np
 
 
-class Recorder:
-    """One output file's recorder (module docstring); the hooks do nothing by default."""
+class Recorder(ABC):
+    """One output file's recorder (module docstring); the hooks do nothing by default, and
+    every recorder says how many of its records a resume keeps (``kept``)."""
 
     file = ""  # its name in recording/variables.py FILES
 
@@ -57,9 +59,9 @@ class Recorder:
     def state(self) -> dict:
         return {}
 
+    @abstractmethod
     def kept(self, k0: int, ckpt: dict) -> int:
         """Records up to and with the checkpoint at sample k0."""
-        raise NotImplementedError
 
     def ended(self, f, k: int) -> None:
         pass
@@ -93,7 +95,7 @@ class Tracers(Recorder):
 
     def record(self, f, k):
         run = self.run
-        if k > 0 and self.sets.choose_due(k, lambda: run.engine.get_state()["x"], run.tube_lo(),
+        if k > 0 and self.sets.choose_due(k, lambda: run.state_now()["x"], run.tube_lo(),
                                           run.obs["column_height"]):
             run.observer.set_tracers(self.sets.ids)
             f.write_static(**self.sets.static())
@@ -253,8 +255,9 @@ class OnSnapshots(Recorder):
     """A file written with every snapshot (output.snapshot_every_periods) and at the end,
     after the last checkpoint (so that an extension drops it): ``take(f)`` writes one."""
 
+    @abstractmethod
     def take(self, f) -> None:
-        raise NotImplementedError
+        """Write one record of the current state (``self.run.state_now()``)."""
 
     def record(self, f, k):
         if k % self.run.sched.snapshot_every == 0:
@@ -281,7 +284,7 @@ class Snapshots(OnSnapshots):
 
     def take(self, f):
         engine = self.run.engine
-        st = engine.get_state()
+        st = self.run.state_now()
         f.append(snapshot=len(f), time=engine.time, x=st["x"][:, 0], y=st["x"][:, 1], z=st["x"][:, 2],
                  vx=st["v"][:, 0], vy=st["v"][:, 1], vz=st["v"][:, 2], wx=st["w"][:, 0], wy=st["w"][:, 1],
                  wz=st["w"][:, 2], contacts=engine.contact_counts(st))
@@ -309,7 +312,7 @@ class Contacts(OnSnapshots):
 
     def take(self, f):
         engine = self.run.engine
-        net = self.network.take(engine.get_state())
+        net = self.network.take(self.run.state_now())
         vectors = {name: net.pop(name) for name in ("wall_point", "wall_force")}
         f.append(snapshot=len(f), time=engine.time, pairs=len(net["pair_i"]), wall_contacts=len(net["wall_particle"]),
                  **net, **{f"{name}_{c}": val[:, k] for name, val in vectors.items() for k, c in enumerate("xyz")})

@@ -440,6 +440,7 @@ class VibratedRun:
         self.t_start = time.perf_counter()
         self.pour_seconds = None  # the pour's wall time, if this start poured
         self.loop_start = None  # (wall clock, engine steps) after the loop's first sample (kernels compiled)
+        self._state, self._state_steps = None, None  # state_now's read of the current step
 
     def prepare(self) -> None:
         from ..experiment.silo import wall_outlines
@@ -553,6 +554,12 @@ class VibratedRun:
         """z of the tube's lower end now."""
         return self.geo.tube_z_lo + self.drive.offset(self.engine.time)
 
+    def state_now(self) -> dict:
+        """engine.get_state() of the current step, read once however many recorders ask."""
+        if self._state_steps != self.engine.steps:
+            self._state, self._state_steps = self.engine.get_state(), self.engine.steps
+        return self._state
+
     def record(self, k: int) -> None:
         """Every recorder's records of sample ``k`` (each writes what falls due there)."""
         for recorder in self.recorders:
@@ -561,7 +568,7 @@ class VibratedRun:
     def checkpoint(self, k: int) -> None:
         from ..recording.rundir import CHECKPOINT, save_checkpoint
 
-        state = {**self.engine.get_state(), "sample": np.int64(k)}
+        state = {**self.state_now(), "sample": np.int64(k)}
         for recorder in self.recorders:
             state.update(recorder.state())
         save_checkpoint(self.run_dir, state, self.layout)
