@@ -6,8 +6,8 @@ mean of H_c - H_bed, H_c above the tube's end at rest, the inventory rise of Eq.
 outside bed's loss of Eq. 30, the rise at the drive's three phases of Eq. 31) and the grains
 in the tube; then across the realizations of a case their mean, its standard error (the
 standard deviation over the realizations / sqrt(n)) and n (a case of one realization says
-so: no spread), and each run's cost per period as
-its run.log records it. ``--figure PATH`` draws the per-period inventory rise and rise of
+so: no spread), and each run's cost per period and wall time for its periods as
+its run.log records them. ``--figure PATH`` draws the per-period inventory rise and rise of
 every case (mean of its realizations, the band its standard error)."""
 
 import argparse
@@ -28,6 +28,7 @@ MEASURES = {"rise [d]": "capillary_rise_mean", "H_c - z_rest [d]": "column_above
             **{f"rise at {p} [d]": ("capillary_rise_phase", p) for p in PHASES}}
 
 _CHECKPOINT = re.compile(r"^(\S+) checkpoint at sample (\d+) \(period (\d+)\)")
+_SESSION = re.compile(r"^\S+ (start|resume|extend): ")
 
 
 def per_period(run) -> pd.DataFrame:
@@ -47,16 +48,39 @@ def per_period(run) -> pd.DataFrame:
     return out
 
 
-def seconds_per_period(run_dir: Path) -> float:
-    """Median wall time between consecutive checkpoints one period apart in run.log [s]
-    (robust to resumes and to a first period that includes compiling); NaN if fewer than two."""
-    stamps = {}
+def _period_gaps(run_dir: Path) -> tuple[list[float], int]:
+    """Wall times [s] between consecutive period checkpoints in run.log, and how many periods
+    have no previous checkpoint to measure from (the first, and the first after a resume)."""
+    gaps, periods, last = [], set(), None
     for line in (Path(run_dir) / "run.log").read_text().splitlines():
+        if _SESSION.match(line):
+            last = None  # a (re)start: the next gap would hold the time the run stood stopped
+            continue
         hit = _CHECKPOINT.match(line)
         if hit:
-            stamps[int(hit.group(3))] = datetime.fromisoformat(hit.group(1))
-    gaps = [(stamps[k] - stamps[k - 1]).total_seconds() for k in stamps if k - 1 in stamps]
+            k, t = int(hit.group(3)), datetime.fromisoformat(hit.group(1))
+            if last is not None and last[0] == k - 1:
+                gaps.append((t - last[1]).total_seconds())
+            periods.add(k)
+            last = (k, t)
+    return gaps, len(periods) - len(gaps)
+
+
+def seconds_per_period(run_dir: Path) -> float:
+    """Median wall time between consecutive checkpoints one period apart within one session of
+    run.log [s] (a first period, which includes compiling, and a gap across a resume are not
+    measured); NaN if there is no such gap."""
+    gaps, _ = _period_gaps(run_dir)
     return float(np.median(gaps)) if gaps else float("nan")
+
+
+def wall_minutes(run_dir: Path) -> float:
+    """The wall time of the run's checkpointed periods [min]: the measured gaps between
+    consecutive period checkpoints, and the median gap for each period that has no previous
+    checkpoint (the first, whose start mixes in compiling, and the first after a resume, whose
+    gap holds the time the run stood stopped); NaN if fewer than two checkpoints."""
+    gaps, unmeasured = _period_gaps(run_dir)
+    return (sum(gaps) + unmeasured * float(np.median(gaps))) / 60.0 if gaps else float("nan")
 
 
 def realization_row(run, first: int, last: int) -> dict:
@@ -73,7 +97,7 @@ def realization_row(run, first: int, last: int) -> dict:
     sec = seconds_per_period(run.path)
     dt = run.series.attrs.get("dt_s", float("nan"))
     steps = run.period / dt
-    row.update({"wall per period [s]": sec, "steps/s": steps / sec,
+    row.update({"wall per period [s]": sec, "wall [min]": wall_minutes(run.path), "steps/s": steps / sec,
                 "particle-steps/s": steps * run.spec["particles"]["count"] / sec})
     return row
 
@@ -129,7 +153,7 @@ def markdown_tables(cases: dict[str, list], first: int, last: int) -> str:
     runs = pd.concat(per_run, ignore_index=True)
     rcols = ["case", "run", "periods done", "grains in the tube at t = 0", "grains in the tube",
              "inventory rise [d]", "bed loss [d]", "rise [d]", "rise at lowest [d]", "H_c - z_rest [d]",
-             "wall per period [s]", "steps/s", "particle-steps/s"]
+             "wall per period [s]", "wall [min]", "steps/s", "particle-steps/s"]
     lines += ["", "Each realization\n", "| " + " | ".join(rcols) + " |", "|" + "---|" * len(rcols)]
     for row in runs[rcols].itertuples(index=False):
         cells = []
@@ -139,7 +163,7 @@ def markdown_tables(cases: dict[str, list], first: int, last: int) -> str:
             elif not np.isfinite(v):
                 cells.append("–")
             elif c in ("steps/s", "particle-steps/s", "grains in the tube", "grains in the tube at t = 0",
-                       "periods done", "wall per period [s]"):
+                       "periods done", "wall per period [s]", "wall [min]"):
                 cells.append(f"{v:,.0f}")
             else:
                 cells.append(f"{v:.1f}")

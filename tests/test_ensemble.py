@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from analysis import load_run
-from analysis.ensemble import case_summary, fmt, per_period, realization_row, seconds_per_period
+from analysis.ensemble import case_summary, fmt, per_period, realization_row, seconds_per_period, wall_minutes
 from analysis.tables import period_table
 
 from conftest import ROOT
@@ -45,9 +45,11 @@ def test_seconds_per_period_is_the_median_gap_between_period_checkpoints(tmp_pat
         "2026-01-01T00:05:00 checkpoint at sample 100 (period 1)\n"   # compiling and pouring: ignored
         "2026-01-01T00:07:00 checkpoint at sample 200 (period 2)\n"
         "2026-01-01T01:00:00 start: resumed\n"
-        "2026-01-01T01:02:10 checkpoint at sample 300 (period 3)\n"   # after a resume: 53 min, but
-        "2026-01-01T01:04:20 checkpoint at sample 400 (period 4)\n")  # the median is not moved much
-    assert seconds_per_period(tmp_path) == 130.0
+        "2026-01-01T01:02:10 checkpoint at sample 300 (period 3)\n"   # after a resume: not a gap
+        "2026-01-01T01:04:20 checkpoint at sample 400 (period 4)\n")
+    assert seconds_per_period(tmp_path) == 125.0  # median of 120 and 130 s
+    # measured gaps 120 + 130 s; periods 1 and 3 have no previous checkpoint: 125 s (median) each
+    assert wall_minutes(tmp_path) == pytest.approx((120 + 130 + 2 * 125) / 60)
     assert fmt(1.25, float("nan")) == "1.2 (one)" and fmt(3.0, 0.5) == "3.0 ± 0.5"
 
 
