@@ -7,9 +7,9 @@ Per rung: tube/d; the baseline's inventory rise (Eq. 29) and period-mean H_c −
 and in d, as means over ten-period blocks (``--block``); its stage sequence (the report's
 detector, docs/MODEL.md §10.2) and the start of its first period-doubling stage with the
 detector's uncertainty; the control's residual rise over the last ``--last`` periods by three
-measures (inventory, period mean, at the drive's lowest point); the wall time per period
-and particle-steps/s of each run (analysis.ensemble). Several pours of a rung give the mean
-and its standard error.
+measures (inventory, period mean, at the drive's lowest point); the wall time per period,
+particle-steps/s and the wall time of each run's periods (analysis.ensemble). Several pours
+of a rung give the mean and its standard error.
 
 The extrapolation to the paper's tube/d (``--target``, 13.3: an 8 mm tube and 0.6 mm grains)
 is a least-squares line in d/tube (the grain size relative to the tube, which vanishes in
@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .ensemble import per_period, seconds_per_period
+from .ensemble import per_period, seconds_per_period, wall_minutes
 from .load import load_run
 
 
@@ -109,6 +109,7 @@ def run_row(run, block: int, last: int) -> dict:
     sec = seconds_per_period(run.path)
     steps = T / run.series.attrs.get("dt_s", float("nan"))
     row["wall per period [s]"] = sec
+    row["wall [min]"] = wall_minutes(run.path)
     row["particle-steps/s"] = steps * run.spec["particles"]["count"] / sec
     return row
 
