@@ -80,9 +80,11 @@ def test_estimate_uses_this_machines_nearest_record_and_warns_past_a_day(tmp_pat
     assert plan.steps == 3_395_000 and plan.particles == 200_000
     key = cost.machine_key("cpu", 2, "float64")
     assert cost.estimate(spec, plan, key, tmp_path, poured=True).seconds is None
+    cost.record_rate(tmp_path, {**key, "threads": 1}, 200_000, 1, 1.0, None)    # another thread count only:
+    guide = cost.estimate(spec, plan, key, tmp_path, poured=True)               # used, and said to be
+    assert guide.seconds == pytest.approx(3_395_000 / 1.0) and "measured with 1 threads, none yet with 2" in guide.how
     cost.record_rate(tmp_path, key, 5_000, 1_000, 1.0, pour_seconds=50.0)       # 5e6 particle-steps/s
     cost.record_rate(tmp_path, key, 100_000, 100, 10.0, pour_seconds=None)      # 1e6: nearer 200,000
-    cost.record_rate(tmp_path, {**key, "threads": 1}, 200_000, 1, 1.0, None)    # another thread count
     est = cost.estimate(spec, plan, key, tmp_path, poured=False)
     assert est.seconds == pytest.approx(200_000 * 3_395_000 / 1e6 + 200_000 * 50.0 / 5_000)
     assert "1e+06 particle-steps/s measured on 100,000" in est.how

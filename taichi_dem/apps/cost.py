@@ -143,15 +143,23 @@ class Estimate:
 def estimate(spec, plan: Plan, key: dict, cache_dir: Path, poured: bool) -> Estimate:
     """Wall time of the run: vibrating steps at the nearest record's particle-steps/s, plus
     that record's start-up (compiling) where it has one, plus the pour at its seconds per
-    particle unless the packing is cached (``poured``)."""
+    particle unless the packing is cached (``poured``). The record is this machine's with the
+    same thread count, else (said so in ``how``) its nearest with another thread count."""
     records = read_rates(cache_dir)
     vib = nearest(records, key, plan.particles, "particle_steps_per_s")
     where = f"{key['arch']}, {key['threads'] or 'all'} threads, {key['precision']} on {key['host']}"
-    if vib is None:
-        return Estimate(None, f"no rate measured yet for {where}: every complete run records its rate in "
-                              f"{Path(cache_dir) / RATES}")
+    other_threads = ""
+    if vib is None:  # this machine with another thread count: a guide, and said to be one
+        vib = nearest(records, {k: v for k, v in key.items() if k != "threads"}, plan.particles,
+                      "particle_steps_per_s")
+        if vib is None:
+            return Estimate(None, f"no rate measured yet for {where}: every complete run records its rate in "
+                                  f"{Path(cache_dir) / RATES}")
+        other_threads = (f"; measured with {vib['threads'] or 'all'} threads, none yet with "
+                         f"{key['threads'] or 'all'}: a guide only")
     seconds = plan.particles * plan.steps / vib["particle_steps_per_s"]
-    how = f"{vib['particle_steps_per_s']:.3g} particle-steps/s measured on {vib['particles']:,} particles ({where})"
+    how = (f"{vib['particle_steps_per_s']:.3g} particle-steps/s measured on {vib['particles']:,} particles ({where})"
+           + other_threads)
     if "startup_s" in vib:
         seconds += vib["startup_s"]
         how += f", {vib['startup_s']:.0f} s of start-up"
