@@ -27,6 +27,8 @@ MEASURES = {"rise [d]": "capillary_rise_mean", "H_c - z_rest [d]": "column_above
             "inventory rise [d]": "inventory_rise_mean", "bed loss [d]": "bed_loss_mean",
             **{f"rise at {p} [d]": ("capillary_rise_phase", p) for p in PHASES}}
 
+WINDOW_SPREAD = ("inventory rise [d]", "rise [d]", "rise at lowest [d]")  # shown ± their sd over the window
+
 _CHECKPOINT = re.compile(r"^(\S+) checkpoint at sample (\d+) \(period (\d+)\)")
 _SESSION = re.compile(r"^\S+ (start|resume|extend): ")
 
@@ -92,8 +94,11 @@ def realization_row(run, first: int, last: int) -> dict:
            "grains in the tube at t = 0": int(run.series.tube_particles.values[0])}
     if len(window) < last - first + 1:
         row.update({c: float("nan") for c in window.columns if c != "period"})
+        row.update({f"{c} sd": float("nan") for c in WINDOW_SPREAD})
     else:
         row.update(window.drop(columns="period").mean().to_dict())
+        row.update({f"{c} sd": float(window[c].std(ddof=1)) if len(window) > 1 else float("nan")
+                    for c in WINDOW_SPREAD})
     sec = seconds_per_period(run.path)
     dt = run.series.attrs.get("dt_s", float("nan"))
     steps = run.period / dt
@@ -105,7 +110,7 @@ def realization_row(run, first: int, last: int) -> dict:
 def case_summary(rows: pd.DataFrame) -> dict:
     """Mean and standard error of the mean (NaN for one realization) over the realizations,
     and their count."""
-    values = rows.drop(columns=["run", "periods done"]).apply(pd.to_numeric)
+    values = rows.drop(columns=["run", "periods done", *(f"{c} sd" for c in WINDOW_SPREAD)]).apply(pd.to_numeric)
     done = values.dropna(subset=["rise [d]"])
     out = {"realizations": len(done)}
     for c in ["rise [d]", "H_c - z_rest [d]", "inventory rise [d]", "bed loss [d]",
@@ -154,14 +159,19 @@ def markdown_tables(cases: dict[str, list], first: int, last: int) -> str:
     rcols = ["case", "run", "periods done", "grains in the tube at t = 0", "grains in the tube",
              "inventory rise [d]", "bed loss [d]", "rise [d]", "rise at lowest [d]", "H_c - z_rest [d]",
              "wall per period [s]", "wall [min]", "steps/s", "particle-steps/s"]
-    lines += ["", "Each realization\n", "| " + " | ".join(rcols) + " |", "|" + "---|" * len(rcols)]
-    for row in runs[rcols].itertuples(index=False):
+    lines += ["", "Each realization (inventory rise, rise and rise at lowest: the window's mean ± the standard "
+              "deviation of its period means: the run's own fluctuation, not a spread across realizations)\n",
+              "| " + " | ".join(rcols) + " |", "|" + "---|" * len(rcols)]
+    for _, row in runs.iterrows():
         cells = []
-        for c, v in zip(rcols, row):
+        for c in rcols:
+            v = row[c]
             if isinstance(v, str):
                 cells.append(v)
             elif not np.isfinite(v):
                 cells.append("–")
+            elif c in WINDOW_SPREAD:
+                cells.append(fmt(v, row[f"{c} sd"]).replace(" (one)", ""))
             elif c in ("steps/s", "particle-steps/s", "grains in the tube", "grains in the tube at t = 0",
                        "periods done", "wall per period [s]", "wall [min]"):
                 cells.append(f"{v:,.0f}")

@@ -25,6 +25,7 @@ def test_window_means_are_the_period_table_and_identical_realizations_have_no_sp
     assert row["inventory rise [d]"] == pytest.approx(table["inventory rise mean [d]"], rel=1e-12, abs=1e-12)
     assert row["rise at top [d]"] == pytest.approx(table["rise at top [d]"], rel=1e-12)
     assert row["grains in the tube"] == pytest.approx(table["particles in tube"], rel=1e-12)
+    assert np.isnan(row["rise [d] sd"])  # one period: no fluctuation over the window to give
     summary = case_summary(pd.DataFrame([realization_row(r, 1, 1) for r in runs]))
     assert summary["realizations"] == 2
     assert summary["rise [d]"] == pytest.approx((row["rise [d]"], 0.0), abs=1e-12)
