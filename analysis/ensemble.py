@@ -110,7 +110,8 @@ def realization_row(run, first: int, last: int) -> dict:
 def case_summary(rows: pd.DataFrame) -> dict:
     """Mean and standard error of the mean (NaN for one realization) over the realizations,
     and their count."""
-    values = rows.drop(columns=["run", "periods done", *(f"{c} sd" for c in WINDOW_SPREAD)]).apply(pd.to_numeric)
+    values = rows.drop(columns=["run", "periods done", *(f"{c} sd" for c in WINDOW_SPREAD)],
+                       errors="ignore").apply(pd.to_numeric)
     done = values.dropna(subset=["rise [d]"])
     out = {"realizations": len(done)}
     for c in ["rise [d]", "H_c - z_rest [d]", "inventory rise [d]", "bed loss [d]",
