@@ -3,10 +3,14 @@ the column's mean v_z per annulus in the tube frame and the wall layer's lag beh
 centre, the lab frame at fixed heights, and the roll around the tube wall's lower edge; means
 and standard errors over two-period blocks (the period doubling's own period).
 
-    python docs/figures/deep_flow_tables.py RUN_DIR
+    python docs/figures/deep_flow_tables.py RUN_DIR [--window A B ...] [--block N]
+
+``--window A B`` (repeatable) replaces the windows 2–20, 20–40, 40–70 T of the column
+table; ``--block N`` sets the blocks' length in periods (2 by default, the doubling's period;
+1 for a periodic stage).
 """
 
-import sys
+import argparse
 
 import numpy as np
 
@@ -16,17 +20,17 @@ from analysis.flow import frame_fields, load_fields
 WINDOWS = ((2, 20), (20, 40), (40, 70))
 
 
-def blocks(values: np.ndarray) -> np.ndarray:
-    """Means over consecutive pairs of periods (axis 0)."""
-    nb = len(values) // 2
-    return values[:2 * nb].reshape(nb, 2, *values.shape[1:]).mean(1)
+def blocks(values: np.ndarray, size: int = 2) -> np.ndarray:
+    """Means over consecutive blocks of ``size`` periods (axis 0)."""
+    nb = len(values) // size
+    return values[:size * nb].reshape(nb, size, *values.shape[1:]).mean(1)
 
 
 def fmt(b: np.ndarray) -> str:
     return ", ".join(f"{m:.1f} ± {e:.1f}" for m, e in zip(b.mean(0), b.std(0, ddof=1) / np.sqrt(len(b))))
 
 
-def main(run_dir: str) -> None:
+def main(run_dir: str, windows=WINDOWS, size: int = 2) -> None:
     run = an.load_run(run_dir)
     T, d = run.period, run.diameter
     r_in, amplitude = run.series.attrs["tube_inner_radius_m"], run.spec["vibration"]["amplitude"]
@@ -37,10 +41,10 @@ def main(run_dir: str) -> None:
         n = f.particle_samples.where((f.r < r_in) & (f.z > above) & (f.particle_samples > 50))
         vz = ((f.mean_vz * n).sum("z") / n.sum("z")).values[:, :3] * 1e3  # the tube's three annuli [mm/s]
         print(f"{frame} frame, column mean v_z per annulus [mm/s], z > {above * 1e3:.2f} mm:")
-        for a, b in WINDOWS:
-            bl = blocks(vz[(start >= a) & (start < b)])
+        for a, b in windows:
+            bl = blocks(vz[(start >= a) & (start < b)], size)
             lag = bl[:, 2] - bl[:, 0]
-            print(f"  {a}-{b} T ({len(bl)} blocks): {fmt(bl)}; wall layer - centre "
+            print(f"  {a}-{b} T ({len(bl)} blocks of {size} T): {fmt(bl)}; wall layer - centre "
                   f"{lag.mean():.1f} ± {lag.std(ddof=1) / np.sqrt(len(lag)):.1f}")
     f = frame_fields(fields, "tube")
     start = f.period_start.values / T
@@ -53,4 +57,10 @@ def main(run_dir: str) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("run_dir")
+    ap.add_argument("--window", nargs=2, type=float, action="append", metavar=("A", "B"),
+                    help="a window of the column table, in periods (repeatable)")
+    ap.add_argument("--block", type=int, default=2, help="periods per block (default 2)")
+    args = ap.parse_args()
+    main(args.run_dir, [tuple(w) for w in args.window] if args.window else WINDOWS, args.block)
