@@ -80,7 +80,7 @@ def wall_minutes(run_dir: Path) -> float:
     """The wall time of the run's checkpointed periods [min]: the measured gaps between
     consecutive period checkpoints, and the median gap for each period that has no previous
     checkpoint (the first, whose start mixes in compiling, and the first after a resume, whose
-    gap holds the time the run stood stopped); NaN if fewer than two checkpoints."""
+    gap holds the time the run stood stopped); NaN if no gap is measured."""
     gaps, unmeasured = _period_gaps(run_dir)
     return (sum(gaps) + unmeasured * float(np.median(gaps))) / 60.0 if gaps else float("nan")
 
