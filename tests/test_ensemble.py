@@ -77,3 +77,26 @@ def test_spread_is_the_standard_error_across_realizations():
                          {"run": "c", "periods done": 20, **dict.fromkeys(cols, 18.0)}])
     mean, se = case_summary(rows)["inventory rise [d]"]
     assert mean == pytest.approx(14.0) and se == pytest.approx(4.0 / np.sqrt(3))  # sd 4 over 3 realizations
+
+
+def test_a_realization_carries_the_standard_deviation_of_its_window(monkeypatch, tmp_path):
+    """Each realization's window mean comes with the sd of its period means (its own
+    fluctuation), and the case table still takes its ± across realizations."""
+    from types import SimpleNamespace
+
+    import xarray as xr
+
+    import analysis.ensemble as ens
+
+    values = np.array([-10.0, -12.0, -19.0, -18.0, -20.0, -19.5])
+    table = pd.DataFrame({"period": np.arange(1, 7), **{c: values for c in ens.MEASURES},
+                          "grains in the tube": np.full(6, 200.0)})
+    monkeypatch.setattr(ens, "per_period", lambda run: table)
+    (tmp_path / "run.log").write_text("2026-01-01T00:00:00 start: x\n")
+    series = xr.Dataset({"tube_particles": ("time", [845, 200])}, attrs={"dt_s": 1e-5})
+    run = SimpleNamespace(path=tmp_path, series=series, period=0.1, spec={"particles": {"count": 100}})
+    row = ens.realization_row(run, 3, 6)
+    assert row["inventory rise [d]"] == pytest.approx(values[2:].mean())
+    assert row["inventory rise [d] sd"] == pytest.approx(values[2:].std(ddof=1))
+    summary = ens.case_summary(pd.DataFrame([row]))
+    assert summary["realizations"] == 1 and np.isnan(summary["inventory rise [d]"][1])
