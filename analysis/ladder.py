@@ -21,6 +21,7 @@ draws each quantity against tube/d with the line and its band.
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -87,12 +88,16 @@ def extrapolate(tube_d, values, errors, target: float) -> tuple[float, float]:
     return value, float(np.sqrt(var))
 
 
-def run_row(run, block: int, last: int) -> dict:
+def run_row(run, block: int, last: int, periods: int | None = None) -> dict:
     """One run's numbers: blocks of the baseline measures, the control measures over the last
-    ``last`` whole periods, the stage sequence, the doubling onset and the cost."""
+    ``last`` whole periods, the stage sequence, the doubling onset and the cost; with
+    ``periods``, over its first ``periods`` periods only (pours of different lengths compared
+    over the same periods)."""
     from .report import summarize
 
     table, d, T = per_period(run), run.diameter, run.period
+    if periods is not None:
+        table = table[table.period <= periods]
     row = {"run": run.path.name, "tube/d": tube_over_d(run), "d [mm]": d * 1e3, "periods": len(table)}
     for label, column in (("inventory rise", "inventory rise [d]"), ("rise", "rise [d]")):
         for blk, value in block_means(table, column, block).items():
@@ -103,6 +108,9 @@ def run_row(run, block: int, last: int) -> dict:
                           ("lowest point", "rise at lowest [d]")):
         row[f"last {last} T, {label} [d]"] = float(tail[column].mean()) if len(tail) == last else float("nan")
     stages = summarize(run)[1]
+    if periods is not None:  # the stages the whole run's detector found, cut at ``periods``
+        end = periods * T
+        stages = [replace(st, end=min(st.end, end)) for st in stages if st.start < end - 1e-9 * T]
     onset, err = doubling_onset(stages)
     row["doubling from [T]"], row["± [T]"] = onset / T, err / T
     row["stages"] = ", ".join(f"{st.name} {st.start / T:.0f}–{st.end / T:.0f}" for st in stages)
@@ -114,13 +122,13 @@ def run_row(run, block: int, last: int) -> dict:
     return row
 
 
-def ladder(rungs: list[tuple[list, list]], block: int, last: int) -> pd.DataFrame:
+def ladder(rungs: list[tuple[list, list]], block: int, last: int, periods: int | None = None) -> pd.DataFrame:
     """Per rung and role (baseline, control): the mean and standard error over its pours of
     every numeric entry of ``run_row``; the stage sequences joined."""
     rows = []
     for baselines, controls in rungs:
         for role, runs in (("baseline", baselines), ("control", controls)):
-            per_run = pd.DataFrame([run_row(r, block, last) for r in runs])
+            per_run = pd.DataFrame([run_row(r, block, last, periods) for r in runs])
             out = {"role": role, "pours": len(runs), "runs": ", ".join(per_run["run"]),
                    "stages": " | ".join(per_run["stages"])}
             for column in per_run.columns.drop(["run", "stages"]):
@@ -211,11 +219,13 @@ def main(argv=None) -> int:
     ap.add_argument("--target", type=float, default=13.3, help="tube/d to extrapolate to (the paper's: 13.3)")
     ap.add_argument("--block", type=int, default=10, help="periods per block of the baseline's rise")
     ap.add_argument("--last", type=int, default=5, help="the control's last periods")
+    ap.add_argument("--periods", type=int, default=None,
+                    help="use each run's first PERIODS periods only (blocks, the control's last periods)")
     ap.add_argument("--figure", type=Path, default=None)
     args = ap.parse_args(argv)
     rungs = [([load_run(Path(p)) for p in b.split(",")], [load_run(Path(p)) for p in c.split(",")])
              for b, c in args.rung]
-    table = ladder(rungs, args.block, args.last)
+    table = ladder(rungs, args.block, args.last, args.periods)
     extra = extrapolations(table, args.target, args.block, args.last)
     print(markdown(table, extra))
     if args.figure:

@@ -50,3 +50,14 @@ def test_the_command_on_one_rung_says_it_cannot_extrapolate(analysis_run, capsys
     out = capsys.readouterr().out
     assert "| baseline | 1 |" in out and "| control | 1 |" in out
     assert "fewer than two rungs" in out and (tmp_path / "ladder.png").stat().st_size > 0
+
+
+def test_periods_cuts_a_longer_pour_to_the_others_length(analysis_run):
+    """--periods compares pours of different lengths over the same periods: a run cut to
+    fewer periods than it has gives the blocks and the control's tail of that cut."""
+    run = ladder.load_run(analysis_run)
+    full = ladder.run_row(run, 1, 1)
+    cut = ladder.run_row(run, 1, 1, periods=0)
+    assert full["periods"] == 1 and cut["periods"] == 0
+    assert np.isfinite(full["last 1 T, inventory [d]"]) and np.isnan(cut["last 1 T, inventory [d]"])
+    assert "inventory rise 1–1 T [d]" in full and "inventory rise 1–1 T [d]" not in cut
