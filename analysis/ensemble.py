@@ -50,7 +50,7 @@ def per_period(run) -> pd.DataFrame:
     return out
 
 
-def _period_gaps(run_dir: Path) -> tuple[list[float], int]:
+def period_gaps(run_dir: Path) -> tuple[list[float], int]:
     """Wall times [s] between consecutive period checkpoints in run.log, and how many periods
     have no previous checkpoint to measure from (the first, and the first after a resume)."""
     gaps, periods, last = [], set(), None
@@ -68,20 +68,21 @@ def _period_gaps(run_dir: Path) -> tuple[list[float], int]:
     return gaps, len(periods) - len(gaps)
 
 
-def seconds_per_period(run_dir: Path) -> float:
+def seconds_per_period(run_dir: Path, gaps: tuple[list[float], int] | None = None) -> float:
     """Median wall time between consecutive checkpoints one period apart within one session of
     run.log [s] (a first period, which includes compiling, and a gap across a resume are not
-    measured); NaN if there is no such gap."""
-    gaps, _ = _period_gaps(run_dir)
+    measured); NaN if there is no such gap. ``gaps``: ``period_gaps(run_dir)`` if already read."""
+    gaps, _ = gaps or period_gaps(run_dir)
     return float(np.median(gaps)) if gaps else float("nan")
 
 
-def wall_minutes(run_dir: Path) -> float:
+def wall_minutes(run_dir: Path, gaps: tuple[list[float], int] | None = None) -> float:
     """The wall time of the run's checkpointed periods [min]: the measured gaps between
     consecutive period checkpoints, and the median gap for each period that has no previous
     checkpoint (the first, whose start mixes in compiling, and the first after a resume, whose
-    gap holds the time the run stood stopped); NaN if no gap is measured."""
-    gaps, unmeasured = _period_gaps(run_dir)
+    gap holds the time the run stood stopped); NaN if no gap is measured. ``gaps``: as in
+    ``seconds_per_period``."""
+    gaps, unmeasured = gaps or period_gaps(run_dir)
     return (sum(gaps) + unmeasured * float(np.median(gaps))) / 60.0 if gaps else float("nan")
 
 
@@ -99,10 +100,11 @@ def realization_row(run, first: int, last: int) -> dict:
         row.update(window.drop(columns="period").mean().to_dict())
         row.update({f"{c} sd": float(window[c].std(ddof=1)) if len(window) > 1 else float("nan")
                     for c in WINDOW_SPREAD})
-    sec = seconds_per_period(run.path)
+    gaps = period_gaps(run.path)
+    sec = seconds_per_period(run.path, gaps)
     dt = run.series.attrs.get("dt_s", float("nan"))
     steps = run.period / dt
-    row.update({"wall per period [s]": sec, "wall [min]": wall_minutes(run.path), "steps/s": steps / sec,
+    row.update({"wall per period [s]": sec, "wall [min]": wall_minutes(run.path, gaps), "steps/s": steps / sec,
                 "particle-steps/s": steps * run.spec["particles"]["count"] / sec})
     return row
 
