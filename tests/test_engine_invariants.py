@@ -132,3 +132,34 @@ def test_a_wall_is_replaced_only_by_one_of_its_kind():
     from taichi_dem.engine.walls import CylinderWall
     with pytest.raises(ValueError, match="wall 0"):
         eng.set_wall(0, CylinderWall((0.0, 0.0), 0.009, c.mu_s_pw, c.mu_r_pw))
+
+
+def test_state_now_reads_again_whenever_the_state_changes():
+    """The run's cached read of the state (VibratedRun.state_now) follows the engine's
+    revision, not its step count: a new state or a restored one at the same step count is
+    read again, and two reads with nothing between them are one."""
+    from types import SimpleNamespace
+
+    from taichi_dem.apps.run import VibratedRun
+
+    c = derive(spec_with("gravity=0"))
+    x, v, w, domain = dense_cluster(c, seed=4)
+    eng = make_engine(c, domain)
+    run = SimpleNamespace(engine=eng, _state=None, _state_revision=None)
+
+    def read():
+        return VibratedRun.state_now(run)
+
+    eng.set_state(x, v, w, consts=c)
+    first = read()
+    assert read() is first
+    shifted = x + 0.1 * c.radius
+    eng.set_state(shifted, v, w, consts=c)  # another state, at step 0 again
+    np.testing.assert_array_equal(read()["x"], eng.state.get()["x"])
+    eng.step(20)
+    other = eng.get_state()  # a state at step 20 of the shifted start
+    eng.set_state(x, v, w, consts=c)
+    eng.step(20)
+    assert read()["steps"] == 20
+    eng.restore(other)  # same step count, another state
+    np.testing.assert_array_equal(read()["x"], other["x"])

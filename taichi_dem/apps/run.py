@@ -440,7 +440,7 @@ class VibratedRun:
         self.t_start = time.perf_counter()
         self.pour_seconds = None  # the pour's wall time, if this start poured
         self.loop_start = None  # (wall clock, engine steps) after the loop's first sample (kernels compiled)
-        self._state, self._state_steps = None, None  # state_now's read of the current step
+        self._state, self._state_revision = None, None  # state_now's read and the engine revision it holds
 
     def prepare(self) -> None:
         from ..experiment.silo import wall_outlines
@@ -555,9 +555,10 @@ class VibratedRun:
         return self.geo.tube_z_lo + self.drive.offset(self.engine.time)
 
     def state_now(self) -> dict:
-        """engine.get_state() of the current step, read once however many recorders ask."""
-        if self._state_steps != self.engine.steps:
-            self._state, self._state_steps = self.engine.get_state(), self.engine.steps
+        """engine.get_state() of the current state, read once however many recorders ask and
+        read again after any change (a step, a restore, a rebuild, a force refresh)."""
+        if self._state_revision != self.engine.revision:
+            self._state, self._state_revision = self.engine.get_state(), self.engine.revision
         return self._state
 
     def record(self, k: int) -> None:

@@ -47,6 +47,7 @@ class Engine:
         self.dt = consts.dt
         self.time = 0.0
         self.steps = 0
+        self.revision = 0  # bumped by every change of the state (steps, loads, rebuilds, force refreshes)
         self.law = law or ContactLaw(real=real(precision or "float64"))
         if precision is not None and self.law.real != real(precision):
             raise ValueError(f"precision {precision}: the contact law keeps its history in {self.law.real}")
@@ -121,6 +122,7 @@ class Engine:
 
     def rebuild(self) -> None:
         """Rebuild the neighbour list, moving the particles into cell order in memory."""
+        self.revision += 1
         self.nlist.rebuild(self.state.x, self.state.radius, reorder=self._reorder if self.memory_order else None)
 
     def _reorder(self) -> None:
@@ -129,6 +131,7 @@ class Engine:
 
     def refresh_forces(self) -> None:
         """Evaluate the forces of the current state (after changing walls or constants)."""
+        self.revision += 1
         self.integrator.forces_then_kicks(0.0, 0.0, self.time, *self.phase(self.time), 0, False)
 
     def phase(self, t: float) -> tuple[float, float]:
@@ -145,6 +148,7 @@ class Engine:
         (x, v and forces at the same time) when the call returns."""
         if nsteps <= 0:
             return
+        self.revision += 1
         dt, inv_dt = self.dt, inverse(self.dt)
         moved = self.integrator.kicks_drift(dt, 1)
         for k in range(nsteps):
@@ -255,6 +259,7 @@ class Engine:
         self.nlist.load(count, partner, self._orient(history, partner), st["x_ref"][order])
         load(self.wall_history, st["wall_history"][order])
         self.steps = int(st["steps"])
+        self.revision += 1
         self._last_rebuild = int(st["last_rebuild"])
         self.time = self.steps * self.dt
         self.nlist.bin(self.nlist.x_ref)  # the cells (and slabs) of the last rebuild
