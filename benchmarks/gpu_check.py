@@ -40,8 +40,9 @@ def check(spec, args, used, precision):
             eps = collide(spec, partner, v)["restitution"]
             worst = max(worst, abs(eps / theory.exact_restitution(v, rho, m_eff, c.damping_normal) - 1))
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from paper_cost import dense_system
     from throughput import kernel_ms
+
+    from taichi_dem.apps.calibrate import dense_system
 
     if args.n:
         spec = spec.model_copy(update={"particles": spec.particles.model_copy(update={"count": args.n})})

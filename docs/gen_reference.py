@@ -41,6 +41,7 @@ API_MODULES: dict[str, tuple[str, list[str]]] = {
         "taichi_dem.apps.sweep_spec",
         "taichi_dem.apps.catalog",
         "taichi_dem.apps.cost",
+        "taichi_dem.apps.calibrate",
         "taichi_dem.recording.variables",
         "taichi_dem.apps.schema",
     ]),

@@ -74,6 +74,29 @@ def test_dry_run_checks_and_prints_the_cost_and_writes_nothing(tmp_path):
     assert bad.returncode == 2 and "filling.file: cannot read" in bad.stderr and "Traceback" not in bad.stderr
 
 
+def test_measure_times_a_dense_bed_records_it_and_estimates_from_it(tmp_path):
+    """On a machine with no rate yet, ``--dry-run --measure`` gives an estimate: the tiny
+    spec's system as a dense bed, timed, its record in rates.json the only file written; the
+    estimate is its steps at that rate plus its start-up (the pour unknown: none measured)."""
+    cache = tmp_path / "cache"
+    res = subprocess.run([sys.executable, "-m", "taichi_dem.run", str(TINY), "--dry-run", "--measure", "--threads",
+                          "1", "--cache", str(cache)], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert "measured: " in res.stdout and "Starting on arch" not in res.stdout  # Taichi's start on stderr
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["cache", cost.RATES]
+    (rec,) = json.loads((cache / cost.RATES).read_text())
+    spec = load_spec(TINY)
+    assert rec["source"] == cost.DENSE_BED and rec["particles"] == spec.particles.count and rec["threads"] == 1
+    assert rec["particle_steps_per_s"] > 0 and rec["startup_s"] > 0
+    plan = cost.Plan.of(spec)
+    est = plan.particles * plan.steps / rec["particle_steps_per_s"] + rec["startup_s"]
+    assert f"estimated wall time: {cost.duration(est)} (" in res.stdout and "(a dense bed, --measure)" in res.stdout
+    assert "the pour not included" in res.stdout
+    bad = subprocess.run([sys.executable, "-m", "taichi_dem.run", str(TINY), "--measure"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "--measure: only with --dry-run" in bad.stderr and "Traceback" not in bad.stderr
+
+
 def test_estimate_uses_this_machines_nearest_record_and_warns_past_a_day(tmp_path):
     spec = load_spec(catalog.find("paper_baseline").path)
     plan = cost.Plan.of(spec)

@@ -5,9 +5,10 @@ measured on its own earlier runs.
 
 Every complete run appends its measured rates to ``rates.json`` in the filling cache (host,
 backend, threads, precision, particles; vibrating particle-steps per second; pouring seconds
-per particle when it poured). The estimate takes the record of the same host, backend,
-threads and precision whose particle count is nearest (in ratio) to the spec's; with none,
-it says so instead of guessing."""
+per particle when it poured), and so does ``--dry-run --measure`` (calibrate.py: the
+spec's system as a dense bed, timed for a few hundred steps; no pour). The estimate takes
+the record of the same host, backend, threads and precision whose particle count is
+nearest (in ratio) to the spec's; with none, it says so instead of guessing."""
 
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ from ..model.constants import derive
 from ..recording.variables import OPTIONAL, of_file
 
 RATES = "rates.json"
+RUN, DENSE_BED = "run", "dense bed"  # what measured a rate: a complete run, or ``--dry-run --measure``
 DAY = 86400.0
 _DTYPE_BYTES = {"f8": 8, "i8": 8, "f4": 4, "i4": 4, "i2": 2}
 _CHUNK_MIN, _HEADER = 8192, 16384  # NetCDF-4/HDF5: a variable's first chunk, the file's metadata
@@ -110,15 +112,17 @@ def read_rates(cache_dir: Path) -> list[dict]:
 
 
 def record_rate(cache_dir: Path, key: dict, particles: int, steps: int, seconds: float,
-                pour_seconds: float | None, startup_seconds: float | None = None) -> None:
-    """Append one complete run's rates to ``rates.json`` (atomically; the last 200 kept):
-    its particle-steps/s after the first sample, its pour's seconds per particle, and its
+                pour_seconds: float | None, startup_seconds: float | None = None,
+                source: str = RUN) -> None:
+    """Append one measurement's rates to ``rates.json`` (atomically; the last 200 kept): a
+    complete run's (``source`` RUN) or a dense bed's (DENSE_BED, calibrate.py)
+    particle-steps/s after the first sample, its pour's seconds per particle, and its
     start-up (building the engine, compiling the kernels, the first sample; the pour aside)."""
     if steps <= 0 or seconds <= 0:
         return
     from ..recording.atomic import write_text
 
-    rec = {**key, "particles": particles, "particle_steps_per_s": particles * steps / seconds}
+    rec = {**key, "particles": particles, "particle_steps_per_s": particles * steps / seconds, "source": source}
     if pour_seconds:
         rec["pour_s_per_particle"] = pour_seconds / particles
     if startup_seconds is not None and startup_seconds > 0:
@@ -158,8 +162,9 @@ def estimate(spec, plan: Plan, key: dict, cache_dir: Path, poured: bool) -> Esti
         other_threads = (f"; measured with {vib['threads'] or 'all'} threads, none yet with "
                          f"{key['threads'] or 'all'}: a guide only")
     seconds = plan.particles * plan.steps / vib["particle_steps_per_s"]
-    how = (f"{vib['particle_steps_per_s']:.3g} particle-steps/s measured on {vib['particles']:,} particles ({where})"
-           + other_threads)
+    bed = " (a dense bed, --measure)" if vib.get("source") == DENSE_BED else ""
+    how = (f"{vib['particle_steps_per_s']:.3g} particle-steps/s measured on {vib['particles']:,} particles{bed} "
+           f"({where})" + other_threads)
     if "startup_s" in vib:
         seconds += vib["startup_s"]
         how += f", {vib['startup_s']:.0f} s of start-up"

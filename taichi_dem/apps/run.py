@@ -37,6 +37,8 @@ def parse(argv):
             ("registry/quick/quick_baseline.json --extend 6", "continue the complete 3-period run to 6 periods"),
             ("registry/deep/baseline.json --out runs/deep --threads 2 --set vibration.periods=5",
              "the deep case for 5 periods on 2 threads"),
+            ("paper_baseline --dry-run --measure",
+             "the paper system's cost on this machine before any run of it: a dense bed timed, then the estimate"),
         ],
         exit_codes=[(0, "the run is complete"),
                     (1, "the run failed or was interrupted (NaN, a particle leaving the domain, contact-slot "
@@ -58,6 +60,10 @@ def parse(argv):
                    help="check everything (the spec, filling.file) and print what the run will cost: particles, "
                         "steps, memory, disk per output file, and the wall time at the rate this machine measured "
                         "on its earlier runs; run nothing, write nothing")
+    p.add_argument("--measure", action="store_true",
+                   help="with --dry-run: first time a few hundred steps of the spec's system as a dense bed on this "
+                        "machine (about a minute more for compiling), record the rate in the cache's rates.json "
+                        "(the only thing written) and estimate from it")
     p.add_argument("--cache", type=Path, help="filling cache (default $TAICHI_DEM_CACHE or ~/.cache/taichi_dem)")
     p.add_argument("--threads", type=int, help="CPU threads (default: numerics.cpu_threads, else all cores)")
     p.add_argument("-q", "--quiet", action="store_true",
@@ -65,6 +71,30 @@ def parse(argv):
                         "event)")
     p.add_argument("-v", "--verbose", action="store_true", help="every progress update as a line of its own")
     return p.parse_args(argv)
+
+
+def measure_here(spec, arch: str, threads: int | None, cache: Path) -> str:
+    """``--dry-run --measure``: this machine's rate on the spec's system as a dense bed
+    (calibrate.py), printed and recorded in the cache's rates.json; returns the backend."""
+    from ..engine import backend
+    from .calibrate import measure
+    from .cost import DENSE_BED, machine_key, record_rate
+
+    try:
+        with stdout_to_stderr():
+            used = backend.init(arch, threads)
+            got = measure(spec)
+    except backend.BackendError as err:
+        fail(str(err))
+    print(f"measured: {got['steps_per_s']:.3g} steps/s, {got['particle_steps_per_s']:.3g} particle-steps/s over "
+          f"{got['steps']} steps of a dense bed of {got['particles']:,} particles "
+          f"({got['neighbours_per_particle']:.1f} neighbours per particle), {got['startup_s']:.0f} s of start-up")
+    try:
+        record_rate(cache, machine_key(used, threads, spec.numerics.precision), got["particles"], got["steps"],
+                    got["seconds"], None, got["startup_s"], source=DENSE_BED)
+    except OSError as err:
+        print(f"warning: could not record the rate in the cache ({err})", file=sys.stderr)
+    return used
 
 
 def _foreign(run_dir: Path) -> bool:
@@ -185,11 +215,15 @@ def main(argv=None) -> int:
         check_inputs(spec)
     except (SpecError, FillError) as err:
         fail(f"{args.spec}: {err}")
+    if args.measure and not args.dry_run:
+        fail("--measure: only with --dry-run")
     if args.dry_run:
         from .cost import report
 
-        print(report(spec, args.arch or spec.numerics.arch, args.threads or spec.numerics.cpu_threads,
-                     cache_of(args))[0])
+        arch, threads = args.arch or spec.numerics.arch, args.threads or spec.numerics.cpu_threads
+        if args.measure:
+            arch = measure_here(spec, arch, threads, cache_of(args))
+        print(report(spec, arch, threads, cache_of(args))[0])
         return 0
     from ..engine import backend
     from .interrupt import Interrupted, Signals
