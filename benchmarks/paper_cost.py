@@ -5,8 +5,8 @@
 Builds the entry's system with its particle count as a dense FCC bed (spheres touching)
 cut to the free space of silo and tube (taichi_dem.apps.calibrate, as ``run --dry-run
 --measure`` does), vibrates the tube, times ``--steps`` steps after a warm-up, and prints
-steps/s, particle-steps/s, contacts per particle and the projected wall time per period
-and for the whole run. It measures the step cost of a dense bed,
+steps/s, particle-steps/s, the coordination (contacts per particle) and the projected wall
+time per period and for the whole run. It measures the step cost of a dense bed,
 not the physics.
 """
 
@@ -33,7 +33,7 @@ def main(argv=None):
     rate = got["steps_per_s"]
     steps_per_period = 1.0 / spec.vibration.frequency / derive(spec).dt
     out = {"spec": spec.name, "backend": used, "particles": got["particles"], "steps_per_s": rate,
-           "neighbours_per_particle": got["neighbours_per_particle"],
+           "coordination": got["coordination"],
            "particle_steps_per_s": got["particle_steps_per_s"], "steps_per_period": math.ceil(steps_per_period),
            "hours_per_period": steps_per_period / rate / 3600,
            "hours_whole_run": spec.vibration.periods * steps_per_period / rate / 3600}

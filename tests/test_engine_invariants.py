@@ -156,7 +156,10 @@ def test_state_now_reads_again_whenever_the_state_changes():
     shifted = x + 0.1 * c.radius
     eng.set_state(shifted, v, w, consts=c)  # another state, at step 0 again
     np.testing.assert_array_equal(read()["x"], eng.state.get()["x"])
-    eng.step(20)
+    before = read()
+    eng.step(1)  # a step alone
+    assert read()["steps"] == before["steps"] + 1
+    eng.step(19)
     other = eng.get_state()  # a state at step 20 of the shifted start
     eng.set_state(x, v, w, consts=c)
     eng.step(20)

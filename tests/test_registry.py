@@ -118,6 +118,14 @@ def test_estimate_uses_this_machines_nearest_record_and_warns_past_a_day(tmp_pat
     assert est.seconds == pytest.approx(200_000 * 3_395_000 / 1.5e6 + 40.0) and "40 s of start-up" in est.how
     warning = cost.long_run_warning(spec, "cpu", 2, tmp_path)
     assert warning and "days" in warning and "--resume" in warning
+    dense = cost.estimate(spec, plan, key, tmp_path / "dense", poured=True)
+    assert dense.seconds is None
+    cost.record_rate(tmp_path / "dense", key, 200_000, 100, 10.0, None, source=cost.DENSE_BED)  # 2e6
+    cost.record_rate(tmp_path / "dense", key, 200_000, 100, 5.0, None, source=cost.DENSE_BED)   # 4e6, newer
+    assert "4e+06 particle-steps/s measured on 200,000 particles (a dense bed, --measure)" in \
+        cost.estimate(spec, plan, key, tmp_path / "dense", poured=True).how  # the newest of its kind
+    cost.record_rate(tmp_path / "dense", key, 200_000, 100, 20.0, None)  # a run's 1e6 at the same count wins
+    assert cost.estimate(spec, plan, key, tmp_path / "dense", poured=True).seconds == pytest.approx(679_000)
     (tmp_path / cost.RATES).write_text("not json")  # a damaged record is no estimate, not a failure
     assert cost.estimate(spec, plan, key, tmp_path, poured=True).seconds is None
 

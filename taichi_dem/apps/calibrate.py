@@ -3,9 +3,10 @@
 
 The spec's particles are set as a dense FCC bed (spheres touching) cut to the free space of
 silo and tube, the tube vibrating, and a few hundred steps are timed after a warm-up. It
-measures the cost of a step of a dense bed of that size, not the physics: a poured,
-vibrated bed has about as many contacts (5.8 neighbours per particle here against a
-coordination near 6.2), and a run's records add under 1 % (benchmarks/RESULTS.md)."""
+measures the cost of a step of a dense bed of that size, not the physics: the dense bed's
+coordination (contacts per particle) is printed beside the rate, to set against the poured
+bed's (6.2 in the paper's silo, run.log's "bed:" line), and a run's records add under 1 %
+of its steps (benchmarks/RESULTS.md)."""
 
 from __future__ import annotations
 
@@ -28,6 +29,9 @@ def dense_system(spec, consts):
     free = ((r < geo.tube_r_in - d / 2) | (r > geo.tube_r_out + d / 2) | (x[:, 2] < geo.tube_z_lo - d / 2))
     if not geo.periodic:
         free &= r < geo.silo_radius - d / 2
+    if free.sum() < n:
+        raise ValueError(f"particles.count = {n:,}: the dense bed's lattice of {3 * n:,} sites holds only "
+                         f"{int(free.sum()):,} in the free space of silo and tube")
     eng = build_engine(spec, consts=consts)
     eng.set_state(x[free][:n], consts=consts)
     return eng
@@ -36,8 +40,9 @@ def dense_system(spec, consts):
 def measure(spec, steps: int = 300, warmup: int = 100) -> dict:
     """Time ``steps`` steps of the spec's system as a dense bed on the initialised backend,
     after ``warmup`` steps (kernels compiled). Returns the particles, steps/s,
-    particle-steps/s, neighbours per particle, and the start-up: building the engine and
-    its first step (compiling), what a run spends before its first sample."""
+    particle-steps/s, the coordination at the end (contacts per particle, overlap > 0), and
+    the start-up: building the engine and its first step (compiling), what a run spends
+    before its first sample."""
     import taichi as ti
 
     from ..model.constants import derive
@@ -57,4 +62,4 @@ def measure(spec, steps: int = 300, warmup: int = 100) -> dict:
     n = spec.particles.count
     return {"particles": n, "steps": steps, "seconds": seconds, "steps_per_s": steps / seconds,
             "particle_steps_per_s": n * steps / seconds, "startup_s": started,
-            "neighbours_per_particle": float(eng.nlist.count.to_numpy().mean())}
+            "coordination": float(eng.contact_counts().mean())}

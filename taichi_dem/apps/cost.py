@@ -132,10 +132,24 @@ def record_rate(cache_dir: Path, key: dict, particles: int, steps: int, seconds:
     write_text(Path(cache_dir) / RATES, json.dumps(records, indent=1) + "\n")
 
 
+def resolved(arch: str) -> str:
+    """The backend a run asking for ``arch`` would use here (machine_key's arch, as a run
+    records it: 'auto' or 'gpu' resolved), or ``arch`` itself where it has no device here."""
+    from ..engine import backend
+
+    try:
+        return backend.choose(arch)[0]
+    except backend.BackendError:
+        return arch
+
+
 def nearest(records: list[dict], key: dict, particles: int, field: str) -> dict | None:
-    """The record of this machine (``key``) with ``field`` whose particle count is nearest."""
-    mine = [r for r in records if all(r.get(k) == v for k, v in key.items()) and field in r]
-    return min(mine, key=lambda r: abs(math.log(r["particles"] / particles)), default=None)
+    """The record of this machine (``key``) with ``field`` whose particle count is nearest;
+    at equal counts a run's before a dense bed's (--measure), then the newest."""
+    mine = [(i, r) for i, r in enumerate(records) if all(r.get(k) == v for k, v in key.items()) and field in r]
+    best = min(mine, key=lambda ir: (abs(math.log(ir[1]["particles"] / particles)),
+                                     ir[1].get("source") == DENSE_BED, -ir[0]), default=None)
+    return None if best is None else best[1]
 
 
 @dataclass(frozen=True)

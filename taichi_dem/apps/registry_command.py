@@ -37,7 +37,7 @@ def parse(argv):
 def listing(threads, cache) -> str:
     """The entries as a table: name, particles, periods, steps, estimated wall time."""
     from ..experiment.filling import default_cache_dir
-    from .cost import Plan, duration, estimate, machine_key, packing_cached
+    from .cost import Plan, duration, estimate, machine_key, packing_cached, resolved
 
     cache = Path(cache or default_cache_dir())
     rows = [("name", "file", "particles", "periods", "steps", "estimate", "description")]
@@ -47,14 +47,16 @@ def listing(threads, cache) -> str:
             continue
         spec = validate_spec(dict(e.data), str(e.path))
         plan = Plan.of(spec)
-        key = machine_key(spec.numerics.arch, threads or spec.numerics.cpu_threads, spec.numerics.precision)
+        key = machine_key(resolved(spec.numerics.arch), threads or spec.numerics.cpu_threads,
+                          spec.numerics.precision)
         est = estimate(spec, plan, key, cache, packing_cached(spec, cache))
         rows.append((e.name, e.key, f"{plan.particles:,}", f"{spec.vibration.periods:g}", f"{plan.steps:,}",
                      duration(est.seconds), e.description.split(":")[0].split(".")[0][:60]))
     widths = [max(len(r[i]) for r in rows) for i in range(6)]
     lines = ["  ".join(c.ljust(w) for c, w in zip(r[:6], widths)) + "  " + r[6] for r in rows]
     lines.append("\nestimate: at the rate this machine measured on its own complete runs (rates.json in the "
-                 f"filling cache {cache}); 'unknown' until one has run here, e.g. taichi-dem run quick_baseline")
+                 f"filling cache {cache}); 'unknown' until one has run here, e.g. taichi-dem run quick_baseline, "
+                 "or until taichi-dem run NAME --dry-run --measure has timed NAME's system as a dense bed")
     return "\n".join(lines)
 
 

@@ -63,7 +63,8 @@ def parse(argv):
     p.add_argument("--measure", action="store_true",
                    help="with --dry-run: first time a few hundred steps of the spec's system as a dense bed on this "
                         "machine (about a minute more for compiling), record the rate in the cache's rates.json "
-                        "(the only thing written) and estimate from it")
+                        "(the only file of taichi_dem's written; Taichi caches its compiled kernels) and estimate "
+                        "from it")
     p.add_argument("--cache", type=Path, help="filling cache (default $TAICHI_DEM_CACHE or ~/.cache/taichi_dem)")
     p.add_argument("--threads", type=int, help="CPU threads (default: numerics.cpu_threads, else all cores)")
     p.add_argument("-q", "--quiet", action="store_true",
@@ -77,6 +78,7 @@ def measure_here(spec, arch: str, threads: int | None, cache: Path) -> str:
     """``--dry-run --measure``: this machine's rate on the spec's system as a dense bed
     (calibrate.py), printed and recorded in the cache's rates.json; returns the backend."""
     from ..engine import backend
+    from ..engine.neighbors import ContactOverflowError, DomainError
     from .calibrate import measure
     from .cost import DENSE_BED, machine_key, record_rate
 
@@ -86,9 +88,11 @@ def measure_here(spec, arch: str, threads: int | None, cache: Path) -> str:
             got = measure(spec)
     except backend.BackendError as err:
         fail(str(err))
+    except (ContactOverflowError, DomainError, ValueError) as err:
+        fail(f"--measure: the dense bed could not be stepped: {err}", code=1)
     print(f"measured: {got['steps_per_s']:.3g} steps/s, {got['particle_steps_per_s']:.3g} particle-steps/s over "
           f"{got['steps']} steps of a dense bed of {got['particles']:,} particles "
-          f"({got['neighbours_per_particle']:.1f} neighbours per particle), {got['startup_s']:.0f} s of start-up")
+          f"(coordination {got['coordination']:.1f}), {got['startup_s']:.0f} s of start-up")
     try:
         record_rate(cache, machine_key(used, threads, spec.numerics.precision), got["particles"], got["steps"],
                     got["seconds"], None, got["startup_s"], source=DENSE_BED)
@@ -218,11 +222,10 @@ def main(argv=None) -> int:
     if args.measure and not args.dry_run:
         fail("--measure: only with --dry-run")
     if args.dry_run:
-        from .cost import report
+        from .cost import report, resolved
 
         arch, threads = args.arch or spec.numerics.arch, args.threads or spec.numerics.cpu_threads
-        if args.measure:
-            arch = measure_here(spec, arch, threads, cache_of(args))
+        arch = measure_here(spec, arch, threads, cache_of(args)) if args.measure else resolved(arch)
         print(report(spec, arch, threads, cache_of(args))[0])
         return 0
     from ..engine import backend

@@ -109,6 +109,7 @@ class Engine:
             radius = np.full(n, consts.radius) if radius is None else radius
             mass = np.full(n, consts.mass) if mass is None else mass
             inertia = np.full(n, consts.inertia) if inertia is None else inertia
+        self.revision += 1
         self.state.reset_order()
         self.state.set(x=self.domain.wrap(x), v=zeros if v is None else v, w=zeros if w is None else w,
                        f=zeros, t=zeros, radius=radius, mass=mass, inertia=inertia)
@@ -245,6 +246,7 @@ class Engine:
         """Load a ``get_state`` dict exactly (no rebuild, no force evaluation)."""
         if st["x"].shape[0] != self.n:
             raise ValueError(f"state holds {st['x'].shape[0]} particles, engine has {self.n}")
+        self.revision += 1  # first: a load that fails half-way leaves no stale read behind
         width = st["contact_history"].shape[-1]
         if width != self.law.history_width:
             raise ValueError(f"state has {width} history components per contact, this contact law "
@@ -259,7 +261,6 @@ class Engine:
         self.nlist.load(count, partner, self._orient(history, partner), st["x_ref"][order])
         load(self.wall_history, st["wall_history"][order])
         self.steps = int(st["steps"])
-        self.revision += 1
         self._last_rebuild = int(st["last_rebuild"])
         self.time = self.steps * self.dt
         self.nlist.bin(self.nlist.x_ref)  # the cells (and slabs) of the last rebuild
