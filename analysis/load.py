@@ -11,15 +11,16 @@ from taichi_dem.recording.rundir import run_state  # no Taichi: status and lock 
 
 @dataclass
 class Run:
-    """One run directory: its four datasets, resolved spec and status."""
+    """One run directory: its four datasets, resolved spec and status. A digest
+    (analysis.digest) has no tracers or snapshots: those are None."""
 
     path: Path
     spec: dict
     status: dict
     series: xr.Dataset
-    tracers: xr.Dataset
+    tracers: xr.Dataset | None
     profiles: xr.Dataset
-    snapshots: xr.Dataset
+    snapshots: xr.Dataset | None
 
     @property
     def name(self) -> str:
@@ -48,16 +49,19 @@ class Run:
 
 
 def load_run(path) -> Run:
-    """Load a run directory; small files are read into memory, snapshots lazily."""
+    """Load a run directory or its digest; small files are read into memory, snapshots
+    lazily; tracers and snapshots are None where their files are absent (a digest)."""
     path = Path(path)
     if not (path / "timeseries.nc").exists():
         raise FileNotFoundError(f"{path}: not a run directory (no timeseries.nc)")
     status_file = path / "status.json"
     spec = json.loads((path / "spec.json").read_text())
-    data = dict(series=xr.load_dataset(path / "timeseries.nc"), tracers=xr.load_dataset(path / "tracers.nc"),
-                profiles=xr.load_dataset(path / "profiles.nc"), snapshots=xr.open_dataset(path / "snapshots.nc"))
+    data = dict(series=xr.load_dataset(path / "timeseries.nc"), profiles=xr.load_dataset(path / "profiles.nc"),
+                tracers=xr.load_dataset(path / "tracers.nc") if (path / "tracers.nc").exists() else None,
+                snapshots=xr.open_dataset(path / "snapshots.nc") if (path / "snapshots.nc").exists() else None)
     for ds in data.values():  # runs written before the files carried g
-        ds.attrs.setdefault("gravity_m_s2", spec["gravity"])
+        if ds is not None:
+            ds.attrs.setdefault("gravity_m_s2", spec["gravity"])
     status = json.loads(status_file.read_text()) if status_file.exists() else {}
     if status.get("state") == "running":  # its process may be gone (killed, crashed): say so
         status["state"] = run_state(path)

@@ -79,7 +79,7 @@ def summarize(run, tol=None) -> tuple:
     stages = detect_stages(s.column_height, T, window=window, tol=tol,
                            steady_time=steady["time"] if reached else None,
                            steady_uncertainty=steady["uncertainty"] if reached else 0.0)
-    tracers = [tracer_summary(run, k, whole) for k in run.tracers.tracer.values]
+    tracers = [] if run.tracers is None else [tracer_summary(run, k, whole) for k in run.tracers.tracer.values]
     summary = {
         "run": run.name, "status": run.status.get("state"), "periods": float(s.time[-1]) / T,
         "period_s": T, "diameter_m": d,
@@ -136,8 +136,14 @@ def report_run(run_dir: Path, out: Path) -> dict:
     summary, stages, (profs, errors), measures = summarize(run)
     written = []
     window = TRACER_WINDOW if summary["periods"] >= TRACER_WINDOW[1] else None
-    figures = [("fig1_snapshot", fig_snapshot(run)), ("fig2_column_height", fig_column_height(run, stages)),
-               ("fig3_tracers", fig_tracers(run, window))]
+    figures, left_out = [], []  # a digest (analysis.digest) has no snapshots or tracers
+    for name, data, draw in (("fig1_snapshot", run.snapshots, lambda: fig_snapshot(run)),
+                             ("fig2_column_height", run.series, lambda: fig_column_height(run, stages)),
+                             ("fig3_tracers", run.tracers, lambda: fig_tracers(run, window))):
+        if data is None:
+            left_out.append(f"{name} (no {'snapshots' if name == 'fig1_snapshot' else 'tracers'}.nc: a digest)")
+        else:
+            figures.append((name, draw()))
     if profs is not None:
         figures.append(("fig4_profiles", fig_profiles(profs, run, errors)))
     figures += convection_figures(run, stages)
@@ -149,6 +155,8 @@ def report_run(run_dir: Path, out: Path) -> dict:
         written.append(path.name)
         fig.clf()
     summary["figures"] = written
+    if left_out:
+        summary["figures_left_out"] = left_out
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     return summary
 
@@ -225,6 +233,8 @@ def main(argv=None) -> int:
         target = base if single else base / label
         summaries.append(report_run(r, target))
         print(f"{r}: wrote {target}")
+        for name in summaries[-1].get("figures_left_out", []):
+            print(f"{r}: left out {name}")
     if not single:
         inventory = xr.concat([run_rise_measures(r).inventory_rise for r in runs], dim="run", join="outer")
         fig = fig_comparison(load_runs(args.runs, labels), runs[0].period, inventory.assign_coords(run=labels))
