@@ -49,7 +49,7 @@ def one(n, steps, bed):
             "field_bytes_per_particle": sum(fields.values()) / n,
             "field_bytes_by_owner_per_particle": {k: v / n for k, v in fields.items()},
             "peak_rss_bytes_per_particle": peak / n,
-            "neighbours_per_particle": float(eng.nlist.count.to_numpy().mean()),
+            "half_list_pairs_per_particle": float(eng.nlist.count.to_numpy().mean()),  # each pair once
             "contacts_per_particle": contacts_per_particle(eng), "bed": bed, "box_side_d": side_d,
             "rebuilds": rebuilds, "slab_axis": "xyz"[eng.nlist.axes[2]], "slabs": eng.nlist.n_slabs}
 

@@ -107,10 +107,10 @@ def main(argv=None):
     med = statistics.median(rates)
     result = {"n": args.n, "backend": used, "threads": args.threads, "steps": args.steps,
               "steps_per_s": med, "particle_steps_per_s": med * args.n,
-              "neighbours_per_particle": float(np.mean(counts)), "settle_seconds": settle_s,
+              "half_list_pairs_per_particle": float(np.mean(counts)), "settle_seconds": settle_s,  # pairs once each
               "kinetic_energy_J": float(ke), "precision": args.precision,
               "bytes_per_particle": sum(eng.field_bytes().values()) / args.n}
-    print(f"{'particles':>10} {'backend':>8} {'steps/s':>10} {'M p-steps/s':>12} {'nbrs/p':>7}")
+    print(f"{'particles':>10} {'backend':>8} {'steps/s':>10} {'M p-steps/s':>12} {'pairs/p':>7}")
     print(f"{args.n:>10} {used:>8} {med:>10.1f} {med * args.n / 1e6:>12.2f} {np.mean(counts):>7.2f}")
     print(json.dumps(result))
 
