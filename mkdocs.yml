@@ -69,4 +69,5 @@ nav:
       - LIGGGHTS controls: validation/liggghts/README.md
       - Control laws table: figures/control_laws.md
       - The controls in the paper's silo: figures/wide_silo_controls.md
+      - The runs' digests: results/README.md
   - Changelog: changelog.md

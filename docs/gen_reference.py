@@ -57,6 +57,8 @@ API_MODULES: dict[str, tuple[str, list[str]]] = {
         "analysis.flow",
         "analysis.chains",
         "analysis.ensemble",
+        "analysis.ladder",
+        "analysis.digest",
         "analysis.sweep",
         "analysis.tables",
         "analysis.figures",
@@ -73,6 +75,7 @@ OUTSIDE_PAGES = {
     "validation/damping/README.md": "validation/damping/README.md",
     "validation/lammps/README.md": "validation/lammps/README.md",
     "validation/liggghts/README.md": "validation/liggghts/README.md",
+    "results/README.md": "results/README.md",
 }
 
 _UNIT = re.compile(r"\s*\[([^\[\]]+)\]")
