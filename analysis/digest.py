@@ -16,7 +16,7 @@ is left as it is if it holds the same files, and is replaced only with ``--repla
 continued since, e.g. with --resume); nothing else is overwritten.
 
 Exit codes: 0 written (or already there), 2 bad input (not a run directory, still running,
-a different digest already there).
+a damaged status, a different digest already there).
 """
 
 import filecmp
@@ -43,6 +43,8 @@ def digest_files(run_dir: Path) -> list[Path]:
     state = run_state(run_dir)
     if state == "running":
         raise DigestError(f"{run_dir}: still running; digest it when it has stopped")
+    if state.startswith("unknown"):
+        raise DigestError(f"{run_dir}: its status.json cannot be read: {state}")
     return [run_dir / n for n in REQUIRED] + [run_dir / n for n in OPTIONAL if (run_dir / n).is_file()]
 
 

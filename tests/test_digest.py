@@ -64,3 +64,6 @@ def test_not_a_run_and_a_running_run_are_refused(analysis_run, tmp_path, capsys)
     (running / "run.lock").unlink(missing_ok=True)  # no lock record: the reader cannot tell it is gone
     assert digest.main([str(running), "--out", str(tmp_path / "d")]) == 2
     assert "still running" in capsys.readouterr().err and not (tmp_path / "d" / "running").exists()
+    (running / "status.json").write_text('{"state": "compl')  # truncated
+    assert digest.main([str(running), "--out", str(tmp_path / "d")]) == 2
+    assert "status.json cannot be read" in capsys.readouterr().err and not (tmp_path / "d" / "running").exists()
