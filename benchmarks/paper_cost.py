@@ -12,9 +12,9 @@ not the physics.
 
 import argparse
 import json
-import math
 
 from taichi_dem.apps.calibrate import measure
+from taichi_dem.apps.cost import Plan
 from taichi_dem.engine import backend
 
 
@@ -25,18 +25,18 @@ def main(argv=None):
     p.add_argument("--arch", default="cpu")
     args = p.parse_args(argv)
     used = backend.init(args.arch)
-    from taichi_dem.model.constants import derive
     from taichi_dem.model.spec import load_spec
 
     spec = load_spec(args.spec)
     got = measure(spec, steps=args.steps, warmup=200)
     rate = got["steps_per_s"]
-    steps_per_period = 1.0 / spec.vibration.frequency / derive(spec).dt
+    plan = Plan.of(spec)  # the run's own schedule: whole samples per period
+    steps_per_period = int(plan.steps) // spec.vibration.periods
     out = {"spec": spec.name, "backend": used, "particles": got["particles"], "steps_per_s": rate,
            "coordination": got["coordination"],
-           "particle_steps_per_s": got["particle_steps_per_s"], "steps_per_period": math.ceil(steps_per_period),
+           "particle_steps_per_s": got["particle_steps_per_s"], "steps_per_period": steps_per_period,
            "hours_per_period": steps_per_period / rate / 3600,
-           "hours_whole_run": spec.vibration.periods * steps_per_period / rate / 3600}
+           "hours_whole_run": plan.steps / rate / 3600}
     print(json.dumps(out))
 
 
