@@ -1,7 +1,10 @@
-"""The committed digests (results/) re-make the rows the docs quote: each table row below,
-made by ``analysis.ensemble`` from a digest, stands verbatim in the page that quotes it. A
+"""The committed digests (results/) re-make the numbers the docs quote: each run's row of
+``analysis.ensemble``'s per-realization table, made from its digest, has the measures
+(grains in the tube at t = 0 and at the window, inventory rise, bed loss, rise, rise at the
+lowest point, H_c above the tube's end at rest) that the page quoting the run writes. A
 change to the measures, to the loading of a run or to a digest that moved a quoted number
-fails here."""
+fails here. Cost columns (wall time, rates) and "periods done" are the run's own and are not
+compared: a run may be a rerun or a continuation of the one the page names."""
 
 from pathlib import Path
 
@@ -10,21 +13,32 @@ import pytest
 from analysis.ensemble import load_cases, markdown_tables
 
 ROOT = Path(__file__).resolve().parents[1]
+MEASURES = slice(3, 10)  # the cells after case, run, periods done, up to H_c - z_rest
 
-# (page, case label as the page writes it, digest, periods FIRST LAST)
+# (page, case label and run as the page writes them, digest, periods FIRST LAST)
 QUOTED = [
-    ("docs/figures/wide_silo_controls.md", "periodic lateral boundaries, twice the side", "W_periodic_twice_s0", (16, 20)),
+    ("docs/figures/wide_silo_controls.md", "periodic lateral boundaries, twice the side", "W_periodic_twice_s0",
+     "W_periodic_twice_s0", (16, 20)),
+    ("docs/figures/wide_silo_controls.md", "baseline", "W_baseline_s0", "W_baseline_s0_70", (16, 20)),
 ]
 
 
-@pytest.mark.parametrize("page, label, digest, window", QUOTED, ids=[q[2] for q in QUOTED])
-def test_a_digest_remakes_the_rows_its_page_quotes(page, label, digest, window):
+def cells(line: str) -> list[str]:
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def quoted_row(text: str, label: str, run: str) -> list[str]:
+    rows = [cells(line) for line in text.splitlines() if line.startswith(f"| {label} | {run} |")]
+    assert len(rows) == 1, f"the page has {len(rows)} rows for {label} / {run}"
+    return rows[0]
+
+
+@pytest.mark.parametrize("page, label, run, digest, window", QUOTED, ids=[q[3] for q in QUOTED])
+def test_a_digest_remakes_the_measures_its_page_quotes(page, label, run, digest, window):
     tables = markdown_tables(load_cases([f"{label}={ROOT / 'results' / digest}"]), *window)
-    rows = [line for line in tables.splitlines() if line.startswith(f"| {label} |")]
-    assert len(rows) == 2  # the case row and the realization's row
-    text = (ROOT / page).read_text()
-    for row in rows:
-        assert row in text, f"{page} does not quote {row}"
+    made = quoted_row(tables, label, digest)
+    assert int(made[2]) >= window[1]
+    assert made[MEASURES] == quoted_row((ROOT / page).read_text(), label, run)[MEASURES]
 
 
 def test_every_digest_is_listed_in_the_results_page():
