@@ -1,7 +1,8 @@
-"""``python -m analysis.ladder --rung BASELINES CONTROLS [--rung ...] [--target 13.3]`` — a
+"""``python -m analysis.ladder --rung BASELINES [CONTROLS] [--rung ...] [--target 13.3]`` — a
 convergence ladder in grain size (issue: toward the paper's own system): rungs of the same
 silo, tube and drive with grains of different diameter d, each a baseline and its control
-(comma-separated run directories: independent pours of the rung), against tube/d.
+(comma-separated run directories or their digests: independent pours of the rung; a rung
+whose control has not run gives its baseline's rows only), against tube/d.
 
 Per rung: tube/d; the baseline's inventory rise (Eq. 29) and period-mean H_c − H_bed in mm
 and in d, as means over ten-period blocks (``--block``); its stage sequence (the report's
@@ -129,6 +130,8 @@ def ladder(rungs: list[tuple[list, list]], block: int, last: int, periods: int |
     rows = []
     for baselines, controls in rungs:
         for role, runs in (("baseline", baselines), ("control", controls)):
+            if not runs:  # a rung whose control has not run
+                continue
             per_run = pd.DataFrame([run_row(r, block, last, periods) for r in runs])
             out = {"role": role, "pours": len(runs), "runs": ", ".join(per_run["run"]),
                    "stages": " | ".join(per_run["stages"])}
@@ -195,7 +198,9 @@ def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int
     import matplotlib.pyplot as plt
 
     panels = [("baseline", c) for c in table.columns if c.startswith("inventory rise") and c.endswith("[d]")]
-    panels += [("control", f"last {last} T, inventory [d]"), ("baseline", "doubling from [T]")]
+    if (table.role == "control").any():
+        panels.append(("control", f"last {last} T, inventory [d]"))
+    panels.append(("baseline", "doubling from [T]"))
     fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.4), squeeze=False)
     grid = np.linspace(min(table["tube/d"].min(), target) * 0.95, max(table["tube/d"].max(), target) * 1.05, 50)
     for ax, (role, column) in zip(axes[0], panels):
@@ -215,8 +220,9 @@ def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--rung", nargs=2, action="append", required=True, metavar=("BASELINES", "CONTROLS"),
-                    help="comma-separated run directories of one grain size: its baselines, its controls")
+    ap.add_argument("--rung", nargs="+", action="append", required=True, metavar="RUNS",
+                    help="BASELINES [CONTROLS]: comma-separated run directories (or digests) of one grain "
+                         "size, its baselines and, where they have run, its controls")
     ap.add_argument("--target", type=float, default=13.3, help="tube/d to extrapolate to (the paper's: 13.3)")
     ap.add_argument("--block", type=int, default=10, help="periods per block of the baseline's rise")
     ap.add_argument("--last", type=int, default=5, help="the control's last periods")
@@ -224,8 +230,16 @@ def main(argv=None) -> int:
                     help="use each run's first PERIODS periods only (blocks, the control's last periods)")
     ap.add_argument("--figure", type=Path, default=None)
     args = ap.parse_args(argv)
-    rungs = [([load_run(Path(p)) for p in b.split(",")], [load_run(Path(p)) for p in c.split(",")])
-             for b, c in args.rung]
+    if any(len(r) > 2 for r in args.rung):
+        ap.error("--rung takes BASELINES and at most one CONTROLS (comma-separated run directories)")
+    def runs(group: str) -> list:
+        return [load_run(Path(p)) for p in group.split(",") if p]
+
+    try:
+        rungs = [(runs(r[0]), runs(r[1]) if len(r) == 2 else []) for r in args.rung]
+    except (FileNotFoundError, OSError, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     table = ladder(rungs, args.block, args.last, args.periods)
     extra = extrapolations(table, args.target, args.block, args.last)
     print(markdown(table, extra))

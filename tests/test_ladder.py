@@ -61,3 +61,12 @@ def test_periods_cuts_a_longer_pour_to_the_others_length(analysis_run):
     assert full["periods"] == 1 and cut["periods"] == 0
     assert np.isfinite(full["last 1 T, inventory [d]"]) and np.isnan(cut["last 1 T, inventory [d]"])
     assert "inventory rise 1–1 T [d]" in full and "inventory rise 1–1 T [d]" not in cut
+
+
+def test_a_rung_without_its_control_gives_its_baseline_only(analysis_run, capsys, tmp_path):
+    assert ladder.main(["--rung", str(analysis_run), "--rung", str(analysis_run), str(analysis_run),
+                        "--block", "1", "--last", "1", "--figure", str(tmp_path / "ladder.png")]) == 0
+    out = capsys.readouterr().out
+    assert out.count("| baseline | 1 |") == 2 and out.count("| control | 1 |") == 1
+    assert ladder.main(["--rung", str(tmp_path / "absent")]) == 2
+    assert "not a run directory" in capsys.readouterr().err

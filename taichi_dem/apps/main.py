@@ -17,7 +17,7 @@ COMMANDS = {  # command -> (module, one line of help); module None: not availabl
     "report": ("analysis.report", "figures and summary.json of run or sweep directories"),
     "schema": ("taichi_dem.apps.schema", "write (or --check) registry/schema.json, the JSON Schema of a run spec"),
     "export": ("analysis.export", "a run's snapshots for ParaView (.pvd/.vtu, force chains) or OVITO (LAMMPS dump)"),
-    "digest": ("analysis.digest", "a run's small files (time series, profiles, spec, log) to commit beside its numbers"),
+    "digest": ("analysis.digest", "a run's small files (time series, profiles, spec, log) to commit with its numbers"),
     "animate": ("analysis.animate", "a run's animation (MP4 or GIF) from its frames: the slab by v_z, H_c(t) beneath"),
 }
 
