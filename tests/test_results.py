@@ -20,6 +20,8 @@ QUOTED = [
     ("docs/figures/wide_silo_controls.md", "periodic lateral boundaries, twice the side", "W_periodic_twice_s0",
      "W_periodic_twice_s0", (16, 20)),
     ("docs/figures/wide_silo_controls.md", "baseline", "W_baseline_s0", "W_baseline_s0_70", (16, 20)),
+    ("docs/figures/wide_silo_controls.md", "side wall + floor frictionless", "W_side_floor_s0", "W_side_floor_s0",
+     (16, 20)),
 ]
 
 
