@@ -94,7 +94,7 @@ def run_row(run, block: int, last: int, periods: int | None = None) -> dict:
     ``last`` whole periods, the stage sequence, the doubling onset and the cost; with
     ``periods``, over its first ``periods`` periods only (pours of different lengths compared
     over the same periods)."""
-    from .report import summarize
+    from .report import run_stages
 
     table, d, T = per_period(run), run.diameter, run.period
     if periods is not None:
@@ -108,7 +108,7 @@ def run_row(run, block: int, last: int, periods: int | None = None) -> dict:
     for label, column in (("inventory", "inventory rise [d]"), ("period mean", "rise [d]"),
                           ("lowest point", "rise at lowest [d]")):
         row[f"last {last} T, {label} [d]"] = float(tail[column].mean()) if len(tail) == last else float("nan")
-    stages = summarize(run)[1]
+    stages = run_stages(run, d)[2]
     if periods is not None:  # the stages the whole run's detector found, cut at ``periods``
         end = periods * T
         stages = [replace(st, end=min(st.end, end)) for st in stages if st.start < end - 1e-9 * T]

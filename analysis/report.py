@@ -61,6 +61,20 @@ def rise_summary(run, measures) -> dict:
             "phases": drive_phases(run.spec["vibration"]), "per_period": periods}
 
 
+def run_stages(run, tol: float) -> tuple:
+    """The steady state of the capillary rise (None before 4 periods), the detector's window
+    [periods] and the stages of the column height, with ``tol`` [m] as in ``summarize``."""
+    T, s = run.period, run.series
+    whole = int(np.floor(float(s.time[-1]) / T + 1e-9))
+    steady = steady_state(s.capillary_rise, T, tol) if whole >= 4 else None
+    window = 6 if whole >= 8 else 4
+    reached = steady is not None and steady["reached"]
+    stages = detect_stages(s.column_height, T, window=window, tol=tol,
+                           steady_time=steady["time"] if reached else None,
+                           steady_uncertainty=steady["uncertainty"] if reached else 0.0)
+    return steady, window, stages
+
+
 def summarize(run, tol=None) -> tuple:
     """Summary dict, stages, profiles and rise measures of one run; ``tol`` [m] (default
     one diameter) is the steady state's tolerance and the odd-even difference that counts
@@ -70,15 +84,8 @@ def summarize(run, tol=None) -> tuple:
     s = run.series
     whole = int(np.floor(float(s.time[-1]) / T + 1e-9))
     measures = period_measures(run) if whole >= 1 else None
-    steady = steady_inventory = None
-    if whole >= 4:
-        steady = steady_state(s.capillary_rise, T, tol)
-        steady_inventory = steady_state(run_rise_measures(run).inventory_rise, T, tol)
-    window = 6 if whole >= 8 else 4
-    reached = steady is not None and steady["reached"]
-    stages = detect_stages(s.column_height, T, window=window, tol=tol,
-                           steady_time=steady["time"] if reached else None,
-                           steady_uncertainty=steady["uncertainty"] if reached else 0.0)
+    steady, window, stages = run_stages(run, tol)
+    steady_inventory = steady_state(run_rise_measures(run).inventory_rise, T, tol) if whole >= 4 else None
     tracers = [] if run.tracers is None else [tracer_summary(run, k, whole) for k in run.tracers.tracer.values]
     summary = {
         "run": run.name, "status": run.status.get("state"), "periods": float(s.time[-1]) / T,
@@ -137,11 +144,12 @@ def report_run(run_dir: Path, out: Path) -> dict:
     written = []
     window = TRACER_WINDOW if summary["periods"] >= TRACER_WINDOW[1] else None
     figures, left_out = [], []  # a digest (analysis.digest) has no snapshots or tracers
-    for name, data, draw in (("fig1_snapshot", run.snapshots, lambda: fig_snapshot(run)),
-                             ("fig2_column_height", run.series, lambda: fig_column_height(run, stages)),
-                             ("fig3_tracers", run.tracers, lambda: fig_tracers(run, window))):
+    for name, data, source, draw in (
+            ("fig1_snapshot", run.snapshots, "snapshots.nc", lambda: fig_snapshot(run)),
+            ("fig2_column_height", run.series, "timeseries.nc", lambda: fig_column_height(run, stages)),
+            ("fig3_tracers", run.tracers, "tracers.nc", lambda: fig_tracers(run, window))):
         if data is None:
-            left_out.append(f"{name} (no {'snapshots' if name == 'fig1_snapshot' else 'tracers'}.nc: a digest)")
+            left_out.append(f"{name} (no {source}: a digest)")
         else:
             figures.append((name, draw()))
     if profs is not None:
