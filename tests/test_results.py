@@ -23,6 +23,8 @@ QUOTED = [
     ("docs/figures/wide_silo_controls.md", "side wall + floor frictionless", "W_side_floor_s0", "W_side_floor_s0",
      (16, 20)),
     ("docs/figures/wide_silo_controls.md", "baseline", "W_baseline_s1", "W_baseline_s1", (16, 20)),
+    ("docs/figures/wide_silo_controls.md", "side wall + floor frictionless", "W_side_floor_s1", "W_side_floor_s1",
+     (16, 20)),
 ]
 
 
