@@ -69,5 +69,6 @@ nav:
       - LIGGGHTS controls: validation/liggghts/README.md
       - Control laws table: figures/control_laws.md
       - The controls in the paper's silo: figures/wide_silo_controls.md
+      - The ladder in grain size: figures/ladder.md
       - The runs' digests: results/README.md
   - Changelog: changelog.md

@@ -50,9 +50,10 @@ def per_period(run) -> pd.DataFrame:
     return out
 
 
-def period_gaps(run_dir: Path) -> tuple[list[float], int]:
+def period_gaps(run_dir: Path, up_to: int | None = None) -> tuple[list[float], int]:
     """Wall times [s] between consecutive period checkpoints in run.log, and how many periods
-    have no previous checkpoint to measure from (the first, and the first after a resume)."""
+    have no previous checkpoint to measure from (the first, and the first after a resume);
+    with ``up_to``, of the periods 1..up_to only."""
     gaps, periods, last = [], set(), None
     for line in (Path(run_dir) / "run.log").read_text().splitlines():
         if _SESSION.match(line):
@@ -61,6 +62,8 @@ def period_gaps(run_dir: Path) -> tuple[list[float], int]:
         hit = _CHECKPOINT.match(line)
         if hit:
             k, t = int(hit.group(3)), datetime.fromisoformat(hit.group(1))
+            if up_to is not None and k > up_to:
+                continue
             if last is not None and last[0] == k - 1:
                 gaps.append((t - last[1]).total_seconds())
             periods.add(k)

@@ -14,9 +14,11 @@ of a rung give the mean and its standard error.
 
 The extrapolation to the paper's tube/d (``--target``, 13.3: an 8 mm tube and 0.6 mm grains)
 is a least-squares line in d/tube (the grain size relative to the tube, which vanishes in
-the continuum limit), weighted by the rungs' standard errors where every rung has one, with
-the standard error of the line's value at the target from its covariance; with two rungs the
-line passes through both and carries no uncertainty, which the table says. ``--figure``
+the continuum limit), weighted by the rungs' standard errors, with the standard error of the
+line's value at the target from its covariance. The rungs' errors for the fit come from one
+pour-to-pour variance pooled over the rungs with two pours or more (``pooled_errors``; the
+table's ± stays each rung's own); without any spread (one pour a rung, or pours that agree)
+two rungs give a line through both without an uncertainty, which the table says. ``--figure``
 draws each quantity against tube/d with the line and its band.
 """
 
@@ -59,6 +61,22 @@ def mean_and_error(values) -> tuple[float, float]:
     if not len(x):
         return float("nan"), float("nan")
     return float(x.mean()), float(x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else float("nan")
+
+
+def pooled_errors(pours, errors) -> tuple[np.ndarray, int]:
+    """Standard errors of the rungs' means from one pour-to-pour variance pooled over every rung
+    with two pours or more (each rung's variance n·error², weighted by its n − 1 degrees of
+    freedom), and those degrees of freedom: with two or three pours a rung's own spread is
+    itself uncertain (two pours that happen to agree would pin the line), and a rung of one pour
+    gets an error too. NaNs where no rung has two pours; zeros where every pour agrees."""
+    n = np.asarray(pours, dtype=float)
+    e = np.asarray(errors, dtype=float)
+    spread = (n >= 2) & np.isfinite(e)
+    dof = int((n[spread] - 1).sum())
+    if not dof:
+        return np.full_like(n, np.nan), 0
+    variance = float(((n[spread] - 1) * n[spread] * e[spread] ** 2).sum()) / dof
+    return np.sqrt(variance / n), dof
 
 
 def extrapolate(tube_d, values, errors, target: float) -> tuple[float, float]:
@@ -115,7 +133,7 @@ def run_row(run, block: int, last: int, periods: int | None = None) -> dict:
     onset, err = doubling_onset(stages)
     row["doubling from [T]"], row["± [T]"] = onset / T, err / T
     row["stages"] = ", ".join(f"{st.name} {st.start / T:.0f}–{st.end / T:.0f}" for st in stages)
-    gaps = period_gaps(run.path)
+    gaps = period_gaps(run.path, periods)
     sec = seconds_per_period(run.path, gaps)
     steps = T / run.series.attrs.get("dt_s", float("nan"))
     row["wall per period [s]"] = sec
@@ -161,9 +179,10 @@ def extrapolations(table: pd.DataFrame, target: float, block: int, last: int) ->
         for column in columns:
             if column not in part:
                 continue
-            value, err = extrapolate(part["tube/d"], part[column], part[column + " ±"], target)
+            errors, dof = pooled_errors(part["pours"], part[column + " ±"])
+            value, err = extrapolate(part["tube/d"], part[column], errors, target)
             rows.append({"role": role, "quantity": column, "rungs": int(part[column].notna().sum()),
-                         f"at tube/d = {target:g}": value, "±": err})
+                         f"at tube/d = {target:g}": value, "±": err, "dof": dof})
     return pd.DataFrame(rows)
 
 
@@ -185,8 +204,9 @@ def markdown(table: pd.DataFrame, extra: pd.DataFrame) -> str:
         target = [c for c in extra.columns if c.startswith("at tube/d")][0]
         lines += [f"| role | quantity | rungs | {target} |", "|---|---|---|---|"]
         for _, r in extra.iterrows():
-            note = ("" if np.isfinite(r["±"]) else " (fewer than two rungs: no line)" if not np.isfinite(r[target])
-                    else " (two rungs: the line is exact, no uncertainty)")
+            note = (f" (the pours' spread pooled over the rungs: {r['dof']} degrees of freedom)" if np.isfinite(r["±"])
+                    else " (fewer than two rungs: no line)" if not np.isfinite(r[target])
+                    else " (the pours agree, or one pour a rung, and two rungs: the line is exact, no uncertainty)")
             lines.append(f"| {r['role']} | {r['quantity']} | {r['rungs']} | {cell(r[target], r['±'])}{note} |")
     return "\n".join(lines)
 
@@ -206,7 +226,8 @@ def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int
     for ax, (role, column) in zip(axes[0], panels):
         part = table[table.role == role]
         ax.errorbar(part["tube/d"], part[column], yerr=part[column + " ±"].fillna(0), fmt="o", capsize=3)
-        fit = [extrapolate(part["tube/d"], part[column], part[column + " ±"], g) for g in grid]
+        errors = pooled_errors(part["pours"], part[column + " ±"])[0]
+        fit = [extrapolate(part["tube/d"], part[column], errors, g) for g in grid]
         values, errs = np.array(fit).T
         ax.plot(grid, values, "-", lw=1)
         if np.isfinite(errs).any():

@@ -9,7 +9,15 @@ import pandas as pd
 import pytest
 
 from analysis import load_run
-from analysis.ensemble import case_summary, fmt, per_period, realization_row, seconds_per_period, wall_minutes
+from analysis.ensemble import (
+    case_summary,
+    fmt,
+    per_period,
+    period_gaps,
+    realization_row,
+    seconds_per_period,
+    wall_minutes,
+)
 from analysis.tables import period_table
 
 from conftest import ROOT
@@ -51,6 +59,9 @@ def test_seconds_per_period_is_the_median_gap_between_period_checkpoints(tmp_pat
     assert seconds_per_period(tmp_path) == 125.0  # median of 120 and 130 s
     # measured gaps 120 + 130 s; periods 1 and 3 have no previous checkpoint: 125 s (median) each
     assert wall_minutes(tmp_path) == pytest.approx((120 + 130 + 2 * 125) / 60)
+    # the first three periods only (a longer run compared over the others' length): one gap, 120 s
+    assert period_gaps(tmp_path, up_to=3) == ([120.0], 2)
+    assert wall_minutes(tmp_path, period_gaps(tmp_path, up_to=3)) == pytest.approx(3 * 120 / 60)
     assert fmt(1.25, float("nan")) == "1.2 (one)" and fmt(3.0, 0.5) == "3.0 ± 0.5"
 
 

@@ -70,3 +70,12 @@ def test_a_rung_without_its_control_gives_its_baseline_only(analysis_run, capsys
     assert out.count("| baseline | 1 |") == 2 and out.count("| control | 1 |") == 1
     assert ladder.main(["--rung", str(tmp_path / "absent")]) == 2
     assert "not a run directory" in capsys.readouterr().err
+
+
+def test_the_pooled_errors_share_one_spread_and_give_a_single_pour_an_error():
+    # rung A: two pours 70, 74 (sd 2.83, error 2); rung B: two pours that agree; rung C: one pour
+    errors, dof = ladder.pooled_errors([2, 2, 1], [2.0, 0.0, np.nan])
+    variance = (1 * 8.0 + 1 * 0.0) / 2  # each rung's n·error² = its sample variance, weighted by n - 1
+    assert dof == 2
+    assert np.allclose(errors, np.sqrt(variance / np.array([2, 2, 1])))
+    assert all(np.isnan(ladder.pooled_errors([1, 1], [np.nan, np.nan])[0]))

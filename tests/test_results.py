@@ -25,6 +25,10 @@ QUOTED = [
     ("docs/figures/wide_silo_controls.md", "baseline", "W_baseline_s1", "W_baseline_s1", (16, 20)),
     ("docs/figures/wide_silo_controls.md", "side wall + floor frictionless", "W_side_floor_s1", "W_side_floor_s1",
      (16, 20)),
+    ("docs/figures/ladder.md", "baseline, tube/d 8", "L1mm_baseline_s0", "L1mm_baseline_s0", (16, 20)),
+    ("docs/figures/ladder.md", "baseline, tube/d 8", "L1mm_baseline_s1", "L1mm_baseline_s1", (16, 20)),
+    ("docs/figures/ladder.md", "side wall + floor frictionless, tube/d 8", "L1mm_side_floor_s0", "L1mm_side_floor_s0",
+     (16, 20)),
 ]
 
 
