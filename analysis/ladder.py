@@ -79,32 +79,57 @@ def pooled_errors(pours, errors) -> tuple[np.ndarray, int]:
     return np.sqrt(variance / n), dof
 
 
-def extrapolate(tube_d, values, errors, target: float) -> tuple[float, float]:
-    """The least-squares line value = a + b · (d/tube) at tube/d = ``target``, and its standard
-    error: weighted by 1/error² where every error is finite and positive, else unweighted with
-    the residual variance; NaN error with two rungs (the line is exact), NaN value with fewer."""
+def line_fit(tube_d, values, errors):
+    """The least-squares line value = a + b · (d/tube) through the finite rungs: (coef, cov,
+    chi², degrees of freedom), weighted by 1/error² where every error is finite and positive
+    (chi² then the weighted residuals'), else unweighted (cov unscaled, chi² NaN); None with
+    fewer than two rungs or one d/tube."""
     x = 1.0 / np.asarray(tube_d, dtype=float)
     y = np.asarray(values, dtype=float)
     e = np.asarray(errors, dtype=float)
     keep = np.isfinite(x) & np.isfinite(y)
     x, y, e = x[keep], y[keep], e[keep]
     if len(x) < 2 or np.ptp(x) == 0:
-        return float("nan"), float("nan")
+        return None
     a = np.c_[np.ones_like(x), x]
     weighted = bool(np.all(np.isfinite(e) & (e > 0)))
     w = 1.0 / e**2 if weighted else np.ones_like(x)
     cov = np.linalg.inv(a.T @ (a * w[:, None]))
     coef = cov @ (a.T @ (w * y))
+    resid = y - a @ coef
+    ndof = len(x) - 2
+    chi2 = float(w @ resid**2) if weighted else float("nan")
+    if not weighted and ndof:  # the residual variance stands for the unknown errors
+        cov = cov * float(resid @ resid) / ndof
+    elif not weighted:
+        cov = np.full_like(cov, np.nan)
+    return coef, cov, chi2, ndof
+
+
+def line_test(tube_d, values, errors) -> tuple[float, int, float]:
+    """(chi², degrees of freedom, p-value) of the weighted line through three rungs or more:
+    whether the rungs' scatter about a straight line in d/tube is what their errors allow
+    (a small p says the line is not the model); NaNs where there is nothing to test."""
+    from scipy.stats import chi2 as chi2_distribution
+
+    fit = line_fit(tube_d, values, errors)
+    if fit is None or not fit[3] or not np.isfinite(fit[2]):
+        return float("nan"), 0 if fit is None else fit[3], float("nan")
+    return fit[2], fit[3], float(chi2_distribution.sf(fit[2], fit[3]))
+
+
+def extrapolate(tube_d, values, errors, target: float) -> tuple[float, float]:
+    """The line of ``line_fit`` at tube/d = ``target`` and its standard error from the fit's
+    covariance, scaled by sqrt(chi²/dof) where that exceeds 1 (the Particle Data Group's scale
+    factor: rungs that scatter about the line more than their errors allow widen its error);
+    NaN error with two rungs and no errors (the line is exact), NaN value with fewer."""
+    fit = line_fit(tube_d, values, errors)
+    if fit is None:
+        return float("nan"), float("nan")
+    coef, cov, chi2, ndof = fit
     at = np.array([1.0, 1.0 / target])
-    value = float(at @ coef)
-    if weighted:
-        var = float(at @ cov @ at)
-    elif len(x) > 2:
-        resid = y - a @ coef
-        var = float(at @ cov @ at) * float(resid @ resid) / (len(x) - 2)
-    else:
-        return value, float("nan")
-    return value, float(np.sqrt(var))
+    scale = max(1.0, chi2 / ndof) if ndof and np.isfinite(chi2) else 1.0
+    return float(at @ coef), float(np.sqrt(float(at @ cov @ at) * scale))
 
 
 def run_row(run, block: int, last: int, periods: int | None = None) -> dict:
@@ -123,9 +148,10 @@ def run_row(run, block: int, last: int, periods: int | None = None) -> dict:
             row[f"{label} {blk} T [d]"] = value
             row[f"{label} {blk} T [mm]"] = value * d * 1e3
     tail = table[table.period > len(table) - last]
+    reached = len(tail) == last and (periods is None or len(table) == periods)  # a run still short of the window: none
     for label, column in (("inventory", "inventory rise [d]"), ("period mean", "rise [d]"),
                           ("lowest point", "rise at lowest [d]")):
-        row[f"last {last} T, {label} [d]"] = float(tail[column].mean()) if len(tail) == last else float("nan")
+        row[f"last {last} T, {label} [d]"] = float(tail[column].mean()) if reached else float("nan")
     stages = run_stages(run, d)[2]
     if periods is not None:  # the stages the whole run's detector found, cut at ``periods``
         end = periods * T
@@ -180,9 +206,15 @@ def extrapolations(table: pd.DataFrame, target: float, block: int, last: int) ->
             if column not in part:
                 continue
             errors, dof = pooled_errors(part["pours"], part[column + " ±"])
+            errors = pd.Series(errors, index=part.index)
             value, err = extrapolate(part["tube/d"], part[column], errors, target)
+            chi2, line_dof, p = line_test(part["tube/d"], part[column], errors)
+            finest = part[part[column].notna()].nlargest(2, "tube/d").index  # the model's systematic
+            two = (extrapolate(part.loc[finest, "tube/d"], part.loc[finest, column], errors[finest], target)
+                   if line_dof else (float("nan"), float("nan")))
             rows.append({"role": role, "quantity": column, "rungs": int(part[column].notna().sum()),
-                         f"at tube/d = {target:g}": value, "±": err, "dof": dof})
+                         f"at tube/d = {target:g}": value, "±": err, "dof": dof, "chi2": chi2,
+                         "line dof": line_dof, "p": p, "finest two": two[0], "finest two ±": two[1]})
     return pd.DataFrame(rows)
 
 
@@ -202,12 +234,16 @@ def markdown(table: pd.DataFrame, extra: pd.DataFrame) -> str:
                                                    for _, r in table.iterrows()), ""]
     if len(extra):
         target = [c for c in extra.columns if c.startswith("at tube/d")][0]
-        lines += [f"| role | quantity | rungs | {target} |", "|---|---|---|---|"]
+        lines += [f"| role | quantity | rungs | {target} | the line's test | the finest two rungs' line |",
+                  "|---|---|---|---|---|---|"]
         for _, r in extra.iterrows():
             note = (f" (the pours' spread pooled over the rungs: {r['dof']} degrees of freedom)" if np.isfinite(r["±"])
                     else " (fewer than two rungs: no line)" if not np.isfinite(r[target])
                     else " (the pours agree, or one pour a rung, and two rungs: the line is exact, no uncertainty)")
-            lines.append(f"| {r['role']} | {r['quantity']} | {r['rungs']} | {cell(r[target], r['±'])}{note} |")
+            test = (f"χ² = {r['chi2']:.2g} on {r['line dof']} dof, p = {r['p']:.2g}" if np.isfinite(r["p"])
+                    else "– (two rungs)" if np.isfinite(r[target]) else "–")
+            lines.append(f"| {r['role']} | {r['quantity']} | {r['rungs']} | {cell(r[target], r['±'])}{note} | {test} | "
+                         f"{cell(r['finest two'], r['finest two ±'])} |")
     return "\n".join(lines)
 
 
@@ -225,7 +261,10 @@ def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int
     grid = np.linspace(min(table["tube/d"].min(), target) * 0.95, max(table["tube/d"].max(), target) * 1.05, 50)
     for ax, (role, column) in zip(axes[0], panels):
         part = table[table.role == role]
-        ax.errorbar(part["tube/d"], part[column], yerr=part[column + " ±"].fillna(0), fmt="o", capsize=3)
+        yerr = part[column + " ±"].fillna(0)
+        if column == "doubling from [T]":  # the pours' spread and the detector's own uncertainty
+            yerr = np.hypot(yerr, part["± [T]"].fillna(0))
+        ax.errorbar(part["tube/d"], part[column], yerr=yerr, fmt="o", capsize=3)
         errors = pooled_errors(part["pours"], part[column + " ±"])[0]
         fit = [extrapolate(part["tube/d"], part[column], errors, g) for g in grid]
         values, errs = np.array(fit).T

@@ -79,3 +79,45 @@ def test_the_pooled_errors_share_one_spread_and_give_a_single_pour_an_error():
     assert dof == 2
     assert np.allclose(errors, np.sqrt(variance / np.array([2, 2, 1])))
     assert all(np.isnan(ladder.pooled_errors([1, 1], [np.nan, np.nan])[0]))
+
+
+def test_rungs_that_scatter_more_than_their_errors_widen_the_line_and_fail_its_test():
+    """Three rungs off a straight line by much more than their errors: the line's error is the
+    fit's scaled by sqrt(chi²/dof) (numpy's scaled covariance) and the test's p is small; rungs
+    on the line within their errors keep the unscaled error and a large p."""
+    tube_d = np.array([6.67, 8.0, 9.41])
+    at = np.array([1.0 / 13.3, 1.0])
+    off = np.array([72.0, 93.5, 96.0])
+    e = np.array([1.0, 1.0, 1.0])
+    value, err = ladder.extrapolate(tube_d, off, e, 13.3)
+    coef, cov = np.polyfit(1.0 / tube_d, off, 1, w=1.0 / e, cov=True)
+    assert value == pytest.approx(at @ coef) and err == pytest.approx(np.sqrt(at @ cov @ at), rel=1e-8)
+    chi2, dof, p = ladder.line_test(tube_d, off, e)
+    assert dof == 1 and chi2 > 30 and p < 1e-6
+    on = 120.0 - 300.0 / tube_d + np.array([0.3, -0.5, 0.2])
+    value, err = ladder.extrapolate(tube_d, on, e * 2, 13.3)
+    coef, cov = np.polyfit(1.0 / tube_d, on, 1, w=1.0 / (e * 2), cov="unscaled")
+    assert err == pytest.approx(np.sqrt(at @ cov @ at), rel=1e-8) and ladder.line_test(tube_d, on, e * 2)[2] > 0.5
+    assert all(np.isnan(ladder.line_test(tube_d[:2], on[:2], e[:2])[::2]))
+
+
+def test_the_extrapolation_table_gives_the_line_test_and_the_finest_two_rungs_line():
+    table = pd.DataFrame({"role": "baseline", "tube/d": [6.67, 8.0, 9.41], "tube/d ±": np.nan, "pours": [2, 2, 1],
+                          "doubling from [T]": [np.nan] * 3, "doubling from [T] ±": [np.nan] * 3,
+                          "inventory rise 11–20 T [d]": [72.0, 93.5, 96.0],
+                          "inventory rise 11–20 T [d] ±": [1.8, 0.4, np.nan]})
+    row = ladder.extrapolations(table, 13.3, 10, 5).set_index("quantity").loc["inventory rise 11–20 T [d]"]
+    errors = ladder.pooled_errors(table["pours"], table["inventory rise 11–20 T [d] ±"])[0]
+    assert row["rungs"] == 3 and row["line dof"] == 1 and row["p"] < 0.05
+    assert (row["finest two"], row["finest two ±"]) == pytest.approx(
+        ladder.extrapolate([8.0, 9.41], [93.5, 96.0], errors[1:], 13.3))
+    assert "χ² = " in ladder.markdown(table.assign(runs="", stages=""), ladder.extrapolations(table, 13.3, 10, 5))
+
+
+def test_a_run_short_of_the_requested_periods_gives_no_control_window(analysis_run):
+    """A control still running (fewer periods than --periods) must not pass its own last
+    periods off as the ladder's window."""
+    run = ladder.load_run(analysis_run)
+    row = ladder.run_row(run, 1, 1, periods=2)
+    assert row["periods"] == 1 and np.isnan(row["last 1 T, inventory [d]"])
+    assert np.isfinite(ladder.run_row(run, 1, 1, periods=1)["last 1 T, inventory [d]"])
