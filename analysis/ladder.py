@@ -247,33 +247,46 @@ def markdown(table: pd.DataFrame, extra: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+PAPER_DOUBLING_ONSET_T = 9.0  # the paper's periodic stage 2–9 T, then doubling (docs/MODEL.md §7)
+
+
 def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int) -> None:
+    """One panel per baseline block of the inventory rise, one with the control's three
+    measures over its last periods, one with the doubling onset (the paper's 9 T drawn): each
+    rung's mean ± its standard error (the onset's with the detector's uncertainty too), and
+    the line in d/tube with its band (the pooled errors, ``extrapolate``)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    panels = [("baseline", c) for c in table.columns if c.startswith("inventory rise") and c.endswith("[d]")]
+    panels = [("baseline", [c]) for c in table.columns if c.startswith("inventory rise") and c.endswith("[d]")]
     if (table.role == "control").any():
-        panels.append(("control", f"last {last} T, inventory [d]"))
-    panels.append(("baseline", "doubling from [T]"))
+        panels.append(("control", [f"last {last} T, {m} [d]" for m in ("inventory", "period mean", "lowest point")]))
+    panels.append(("baseline", ["doubling from [T]"]))
     fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.4), squeeze=False)
     grid = np.linspace(min(table["tube/d"].min(), target) * 0.95, max(table["tube/d"].max(), target) * 1.05, 50)
-    for ax, (role, column) in zip(axes[0], panels):
+    for ax, (role, columns) in zip(axes[0], panels):
         part = table[table.role == role]
-        yerr = part[column + " ±"].fillna(0)
-        if column == "doubling from [T]":  # the pours' spread and the detector's own uncertainty
-            yerr = np.hypot(yerr, part["± [T]"].fillna(0))
-        ax.errorbar(part["tube/d"], part[column], yerr=yerr, fmt="o", capsize=3)
-        errors = pooled_errors(part["pours"], part[column + " ±"])[0]
-        fit = [extrapolate(part["tube/d"], part[column], errors, g) for g in grid]
-        values, errs = np.array(fit).T
-        ax.plot(grid, values, "-", lw=1)
-        if np.isfinite(errs).any():
-            ax.fill_between(grid, values - errs, values + errs, alpha=0.2)
+        for k, column in enumerate(columns):
+            yerr = part[column + " ±"].fillna(0)
+            if column == "doubling from [T]":  # the pours' spread and the detector's own uncertainty
+                yerr = np.hypot(yerr, part["± [T]"].fillna(0))
+            shift = 1 + 0.01 * (k - (len(columns) - 1) / 2)  # side by side where a panel has several
+            line = ax.errorbar(part["tube/d"] * shift, part[column], yerr=yerr, fmt="osd"[k], capsize=3,
+                               label=column.split(", ")[-1].removesuffix(" [d]") if len(columns) > 1 else None)
+            errors = pooled_errors(part["pours"], part[column + " ±"])[0]
+            values, errs = np.array([extrapolate(part["tube/d"], part[column], errors, g) for g in grid]).T
+            ax.plot(grid, values, "-", lw=1, color=line[0].get_color())
+            if np.isfinite(errs).any():
+                ax.fill_between(grid, values - errs, values + errs, alpha=0.15, color=line[0].get_color())
+        if columns == ["doubling from [T]"]:
+            ax.axhline(PAPER_DOUBLING_ONSET_T, color="k", lw=0.8, ls=":", label="the paper")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
         ax.axvline(target, color="grey", lw=0.8, ls="--")
         ax.set_xlabel("tube / d")
-        ax.set_title(f"{role}: {column}", fontsize=9)
+        ax.set_title(f"{role}: {columns[0] if len(columns) == 1 else f'last {last} T [d]'}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
 
