@@ -17,9 +17,14 @@ is a least-squares line in d/tube (the grain size relative to the tube, which va
 the continuum limit), weighted by the rungs' standard errors, with the standard error of the
 line's value at the target from its covariance. The rungs' errors for the fit come from one
 pour-to-pour variance pooled over the rungs with two pours or more (``pooled_errors``; the
-table's ± stays each rung's own); without any spread (one pour a rung, or pours that agree)
-two rungs give a line through both without an uncertainty, which the table says. ``--figure``
-draws each quantity against tube/d with the line and its band.
+table's ± stays each rung's own), counting each quantity's own pours (a pour without a
+doubling stage, or a control short of the window, counts for none). With three rungs or more
+the line is tested: its weighted residuals' χ² on n − 2 degrees of freedom against the
+pours' variance on ν (an F test, ``line_test``), and the two estimates of that variance,
+the pours' and the line's, are pooled for its error. Beside it the line through the finest two
+rungs alone, the model's systematic. Without any spread (one pour a rung, or pours that agree)
+the line's error comes from its residuals alone (none with two rungs), which the table says.
+``--figure`` draws each quantity against tube/d with the line and its band.
 """
 
 import argparse
@@ -81,9 +86,10 @@ def pooled_errors(pours, errors) -> tuple[np.ndarray, int]:
 
 def line_fit(tube_d, values, errors):
     """The least-squares line value = a + b · (d/tube) through the finite rungs: (coef, cov,
-    chi², degrees of freedom), weighted by 1/error² where every error is finite and positive
-    (chi² then the weighted residuals'), else unweighted (cov unscaled, chi² NaN); None with
-    fewer than two rungs or one d/tube."""
+    chi², degrees of freedom n − 2). Weighted by 1/error² where every error is finite and
+    positive: cov the fit's for those errors, chi² the weighted residuals'. Else unweighted:
+    cov scaled by the residual variance (NaN with two rungs), chi² NaN. None with fewer than
+    two rungs or one d/tube."""
     x = 1.0 / np.asarray(tube_d, dtype=float)
     y = np.asarray(values, dtype=float)
     e = np.asarray(errors, dtype=float)
@@ -99,36 +105,43 @@ def line_fit(tube_d, values, errors):
     resid = y - a @ coef
     ndof = len(x) - 2
     chi2 = float(w @ resid**2) if weighted else float("nan")
-    if not weighted and ndof:  # the residual variance stands for the unknown errors
-        cov = cov * float(resid @ resid) / ndof
-    elif not weighted:
-        cov = np.full_like(cov, np.nan)
+    if not weighted:  # the residual variance stands for the unknown errors
+        cov = cov * float(resid @ resid) / ndof if ndof else np.full_like(cov, np.nan)
     return coef, cov, chi2, ndof
 
 
-def line_test(tube_d, values, errors) -> tuple[float, int, float]:
-    """(chi², degrees of freedom, p-value) of the weighted line through three rungs or more:
-    whether the rungs' scatter about a straight line in d/tube is what their errors allow
-    (a small p says the line is not the model); NaNs where there is nothing to test."""
-    from scipy.stats import chi2 as chi2_distribution
+def line_test(tube_d, values, errors, spread_dof: int | None = None) -> tuple[float, int, float]:
+    """(chi², degrees of freedom n − 2, p) of the weighted line through three rungs or more:
+    whether the rungs scatter about a straight line in d/tube as much as their errors allow
+    (a small p: the line is not the model). Errors known (``spread_dof`` None): p from the χ²
+    distribution. Errors from one variance estimated on ``spread_dof`` degrees of freedom
+    (``pooled_errors``): chi²/(n − 2) is then the ratio of two estimates of that variance, p
+    from the F distribution on (n − 2, spread_dof). NaNs where there is nothing to test."""
+    from scipy import stats
 
     fit = line_fit(tube_d, values, errors)
     if fit is None or not fit[3] or not np.isfinite(fit[2]):
         return float("nan"), 0 if fit is None else fit[3], float("nan")
-    return fit[2], fit[3], float(chi2_distribution.sf(fit[2], fit[3]))
+    chi2, ndof = fit[2], fit[3]
+    p = stats.chi2.sf(chi2, ndof) if spread_dof is None else stats.f.sf(chi2 / ndof, ndof, spread_dof)
+    return chi2, ndof, float(p)
 
 
-def extrapolate(tube_d, values, errors, target: float) -> tuple[float, float]:
+def extrapolate(tube_d, values, errors, target: float, spread_dof: int | None = None) -> tuple[float, float]:
     """The line of ``line_fit`` at tube/d = ``target`` and its standard error from the fit's
-    covariance, scaled by sqrt(chi²/dof) where that exceeds 1 (the Particle Data Group's scale
-    factor: rungs that scatter about the line more than their errors allow widen its error);
-    NaN error with two rungs and no errors (the line is exact), NaN value with fewer."""
+    covariance. With errors from one variance estimated on ``spread_dof`` degrees of freedom
+    the covariance is scaled by (spread_dof + chi²)/(spread_dof + n − 2): the pours' estimate
+    of that variance pooled with the line's residuals'. With known errors (None), by
+    max(1, chi²/(n − 2)) (the Particle Data Group's scale factor). NaN error with two rungs and
+    no errors (the line is exact), NaN value with fewer."""
     fit = line_fit(tube_d, values, errors)
     if fit is None:
         return float("nan"), float("nan")
     coef, cov, chi2, ndof = fit
+    scale = 1.0
+    if ndof and np.isfinite(chi2):
+        scale = (spread_dof + chi2) / (spread_dof + ndof) if spread_dof is not None else max(1.0, chi2 / ndof)
     at = np.array([1.0, 1.0 / target])
-    scale = max(1.0, chi2 / ndof) if ndof and np.isfinite(chi2) else 1.0
     return float(at @ coef), float(np.sqrt(float(at @ cov @ at) * scale))
 
 
@@ -180,7 +193,9 @@ def ladder(rungs: list[tuple[list, list]], block: int, last: int, periods: int |
             out = {"role": role, "pours": len(runs), "runs": ", ".join(per_run["run"]),
                    "stages": " | ".join(per_run["stages"])}
             for column in per_run.columns.drop(["run", "stages"]):
-                out[column], out[column + " ±"] = mean_and_error(per_run[column].astype(float))
+                values = per_run[column].astype(float)
+                out[column], out[column + " ±"] = mean_and_error(values)
+                out[column + " n"] = int(np.isfinite(values).sum())  # the pours that have it
             rows.append(out)
     return pd.DataFrame(rows)
 
@@ -205,12 +220,12 @@ def extrapolations(table: pd.DataFrame, target: float, block: int, last: int) ->
         for column in columns:
             if column not in part:
                 continue
-            errors, dof = pooled_errors(part["pours"], part[column + " ±"])
+            errors, dof = pooled_errors(part[column + " n"], part[column + " ±"])
             errors = pd.Series(errors, index=part.index)
-            value, err = extrapolate(part["tube/d"], part[column], errors, target)
-            chi2, line_dof, p = line_test(part["tube/d"], part[column], errors)
+            value, err = extrapolate(part["tube/d"], part[column], errors, target, dof)
+            chi2, line_dof, p = line_test(part["tube/d"], part[column], errors, dof)
             finest = part[part[column].notna()].nlargest(2, "tube/d").index  # the model's systematic
-            two = (extrapolate(part.loc[finest, "tube/d"], part.loc[finest, column], errors[finest], target)
+            two = (extrapolate(part.loc[finest, "tube/d"], part.loc[finest, column], errors[finest], target, dof)
                    if line_dof else (float("nan"), float("nan")))
             rows.append({"role": role, "quantity": column, "rungs": int(part[column].notna().sum()),
                          f"at tube/d = {target:g}": value, "±": err, "dof": dof, "chi2": chi2,
@@ -226,7 +241,8 @@ def markdown(table: pd.DataFrame, extra: pd.DataFrame) -> str:
             return "–"
         return f"{value:.3g} ± {err:.2g}" if np.isfinite(err) and err > 0 else f"{value:.3g}"
 
-    numeric = [c for c in table.columns if not c.endswith("±") and c not in ("role", "runs", "stages", "pours")]
+    numeric = [c for c in table.columns
+               if not c.endswith((" ±", " n")) and c not in ("role", "runs", "stages", "pours")]
     lines = ["| role | pours | " + " | ".join(numeric) + " |", "|" + "---|" * (len(numeric) + 2)]
     for _, r in table.iterrows():
         lines.append(f"| {r['role']} | {r['pours']} | " + " | ".join(cell(r[c], r[c + ' ±']) for c in numeric) + " |")
@@ -237,10 +253,14 @@ def markdown(table: pd.DataFrame, extra: pd.DataFrame) -> str:
         lines += [f"| role | quantity | rungs | {target} | the line's test | the finest two rungs' line |",
                   "|---|---|---|---|---|---|"]
         for _, r in extra.iterrows():
-            note = (f" (the pours' spread pooled over the rungs: {r['dof']} degrees of freedom)" if np.isfinite(r["±"])
-                    else " (fewer than two rungs: no line)" if not np.isfinite(r[target])
-                    else " (the pours agree, or one pour a rung, and two rungs: the line is exact, no uncertainty)")
-            test = (f"χ² = {r['chi2']:.2g} on {r['line dof']} dof, p = {r['p']:.2g}" if np.isfinite(r["p"])
+            residuals = f" and the line's residuals ({r['line dof']})" if r["line dof"] else ""
+            note = (" (fewer than two rungs: no line)" if not np.isfinite(r[target])
+                    else f" (the pours' spread pooled over the rungs ({r['dof']} dof){residuals})" if r["dof"]
+                    else f" (no pours' spread: the line's residuals, {r['line dof']} dof)" if np.isfinite(r["±"])
+                    else " (no pours' spread and two rungs: the line is exact, no uncertainty)")
+            test = (f"χ² = {r['chi2']:.2g} on {r['line dof']} dof, p = {r['p']:.2g} (F test on ({r['line dof']}, "
+                    f"{r['dof']}))" if np.isfinite(r["p"])
+                    else "– (no pours' spread to test against)" if r["line dof"]
                     else "– (two rungs)" if np.isfinite(r[target]) else "–")
             lines.append(f"| {r['role']} | {r['quantity']} | {r['rungs']} | {cell(r[target], r['±'])}{note} | {test} | "
                          f"{cell(r['finest two'], r['finest two ±'])} |")
@@ -253,8 +273,8 @@ PAPER_DOUBLING_ONSET_T = 9.0  # the paper's periodic stage 2–9 T, then doublin
 def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int) -> None:
     """One panel per baseline block of the inventory rise, one with the control's three
     measures over its last periods, one with the doubling onset (the paper's 9 T drawn): each
-    rung's mean ± its standard error (the onset's with the detector's uncertainty too), and
-    the line in d/tube with its band (the pooled errors, ``extrapolate``)."""
+    rung's mean ± its standard error (the onset's detector resolution beside it, thin grey),
+    and the line in d/tube with its band (the pooled errors, ``extrapolate``)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -269,14 +289,15 @@ def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int
     for ax, (role, columns) in zip(axes[0], panels):
         part = table[table.role == role]
         for k, column in enumerate(columns):
-            yerr = part[column + " ±"].fillna(0)
-            if column == "doubling from [T]":  # the pours' spread and the detector's own uncertainty
-                yerr = np.hypot(yerr, part["± [T]"].fillna(0))
             shift = 1 + 0.01 * (k - (len(columns) - 1) / 2)  # side by side where a panel has several
-            line = ax.errorbar(part["tube/d"] * shift, part[column], yerr=yerr, fmt="osd"[k], capsize=3,
+            if column == "doubling from [T]":  # the detector's own resolution, a systematic: thin bars
+                ax.errorbar(part["tube/d"], part[column], yerr=part["± [T]"].fillna(0), fmt="none", lw=0.8,
+                            capsize=6, color="grey", label="the detector's ±")
+            line = ax.errorbar(part["tube/d"] * shift, part[column], yerr=part[column + " ±"].fillna(0),
+                               fmt="osd"[k], capsize=3,
                                label=column.split(", ")[-1].removesuffix(" [d]") if len(columns) > 1 else None)
-            errors = pooled_errors(part["pours"], part[column + " ±"])[0]
-            values, errs = np.array([extrapolate(part["tube/d"], part[column], errors, g) for g in grid]).T
+            errors, dof = pooled_errors(part[column + " n"], part[column + " ±"])
+            values, errs = np.array([extrapolate(part["tube/d"], part[column], errors, g, dof) for g in grid]).T
             ax.plot(grid, values, "-", lw=1, color=line[0].get_color())
             if np.isfinite(errs).any():
                 ax.fill_between(grid, values - errs, values + errs, alpha=0.15, color=line[0].get_color())

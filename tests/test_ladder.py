@@ -101,17 +101,61 @@ def test_rungs_that_scatter_more_than_their_errors_widen_the_line_and_fail_its_t
     assert all(np.isnan(ladder.line_test(tube_d[:2], on[:2], e[:2])[::2]))
 
 
+def test_a_four_rung_line_scales_by_chi2_per_degree_of_freedom():
+    """Known errors, four rungs (two degrees of freedom): the scale factor is chi²/2, not chi²."""
+    tube_d = np.array([6.67, 8.0, 9.41, 11.0])
+    y = np.array([72.0, 93.5, 96.0, 112.0])
+    e = np.ones(4)
+    chi2, dof, p = ladder.line_test(tube_d, y, e)
+    coef, cov = np.polyfit(1.0 / tube_d, y, 1, w=1.0 / e, cov="unscaled")
+    at = np.array([1.0 / 13.3, 1.0])
+    assert dof == 2 and chi2 / 2 > 1 and p == pytest.approx(np.exp(-chi2 / 2))  # the chi² law on 2 dof
+    assert ladder.extrapolate(tube_d, y, e, 13.3)[1] == pytest.approx(np.sqrt(at @ cov @ at * chi2 / 2), rel=1e-8)
+
+
+def test_errors_from_the_pours_spread_pool_it_with_the_lines_residuals_and_test_by_f():
+    """Errors from one variance estimated on nu degrees of freedom: chi²/(n − 2) is an F ratio
+    on (n − 2, nu), and the line's variance pools the two estimates, (nu + chi²)/(nu + n − 2)."""
+    from scipy import stats
+
+    tube_d = np.array([6.67, 8.0, 9.41])
+    y = np.array([72.0, 93.5, 96.0])
+    e = np.array([1.3, 1.3, 1.8])
+    chi2, dof, p = ladder.line_test(tube_d, y, e, spread_dof=2)
+    assert dof == 1 and p == pytest.approx(stats.f.sf(chi2, 1, 2)) and p > ladder.line_test(tube_d, y, e)[2]
+    coef, cov = np.polyfit(1.0 / tube_d, y, 1, w=1.0 / e, cov="unscaled")
+    at = np.array([1.0 / 13.3, 1.0])
+    err = ladder.extrapolate(tube_d, y, e, 13.3, spread_dof=2)[1]
+    assert err == pytest.approx(np.sqrt(at @ cov @ at * (2 + chi2) / 3), rel=1e-8)
+    # a line the rungs sit on: the pooled estimate shrinks below the pours' own
+    on = 120.0 - 300.0 / tube_d
+    assert ladder.extrapolate(tube_d, on, e, 13.3, spread_dof=2)[1] == pytest.approx(np.sqrt(at @ cov @ at * 2 / 3))
+
+
 def test_the_extrapolation_table_gives_the_line_test_and_the_finest_two_rungs_line():
-    table = pd.DataFrame({"role": "baseline", "tube/d": [6.67, 8.0, 9.41], "tube/d ±": np.nan, "pours": [2, 2, 1],
-                          "doubling from [T]": [np.nan] * 3, "doubling from [T] ±": [np.nan] * 3,
-                          "inventory rise 11–20 T [d]": [72.0, 93.5, 96.0],
-                          "inventory rise 11–20 T [d] ±": [1.8, 0.4, np.nan]})
-    row = ladder.extrapolations(table, 13.3, 10, 5).set_index("quantity").loc["inventory rise 11–20 T [d]"]
-    errors = ladder.pooled_errors(table["pours"], table["inventory rise 11–20 T [d] ±"])[0]
-    assert row["rungs"] == 3 and row["line dof"] == 1 and row["p"] < 0.05
+    rise = "inventory rise 11–20 T [d]"
+    table = pd.DataFrame({"role": "baseline", "tube/d": [6.67, 8.0, 9.41], "tube/d ±": np.nan, "tube/d n": 2,
+                          "pours": [2, 2, 1], "doubling from [T]": [np.nan] * 3, "doubling from [T] ±": [np.nan] * 3,
+                          "doubling from [T] n": 0, rise: [72.0, 93.5, 96.0], rise + " ±": [1.8, 0.4, np.nan],
+                          rise + " n": [2, 2, 1]}, index=[5, 3, 9])  # labels, not positions, tie the rows
+    row = ladder.extrapolations(table, 13.3, 10, 5).set_index("quantity").loc[rise]
+    errors, nu = ladder.pooled_errors([2, 2, 1], [1.8, 0.4, np.nan])
+    assert row["rungs"] == 3 and row["line dof"] == 1 and row["dof"] == nu == 2
+    assert row["p"] == pytest.approx(ladder.line_test(table["tube/d"], table[rise], errors, 2)[2])
     assert (row["finest two"], row["finest two ±"]) == pytest.approx(
-        ladder.extrapolate([8.0, 9.41], [93.5, 96.0], errors[1:], 13.3))
-    assert "χ² = " in ladder.markdown(table.assign(runs="", stages=""), ladder.extrapolations(table, 13.3, 10, 5))
+        ladder.extrapolate([8.0, 9.41], [93.5, 96.0], errors[1:], 13.3, 2))
+    assert "F test on (1, 2)" in ladder.markdown(table.assign(runs="", stages=""),
+                                                 ladder.extrapolations(table, 13.3, 10, 5))
+
+
+def test_a_pour_without_the_quantity_does_not_count_for_it(analysis_run):
+    """The pours of a quantity are those that have it: a control short of the window (NaN)
+    is not a pour of its window's mean, though it is a pour of the rung."""
+    run = ladder.load_run(analysis_run)
+    table = ladder.ladder([([run, run], [])], 1, 1, periods=1)
+    assert table.loc[0, "last 1 T, inventory [d] n"] == 2
+    table = ladder.ladder([([run, run], [])], 1, 1, periods=2)
+    assert table.loc[0, "pours"] == 2 and table.loc[0, "last 1 T, inventory [d] n"] == 0
 
 
 def test_a_run_short_of_the_requested_periods_gives_no_control_window(analysis_run):
