@@ -81,7 +81,8 @@ def pooled_errors(pours, errors) -> tuple[np.ndarray, int]:
     if not dof:
         return np.full_like(n, np.nan), 0
     variance = float(((n[spread] - 1) * n[spread] * e[spread] ** 2).sum()) / dof
-    return np.sqrt(variance / n), dof
+    with np.errstate(divide="ignore", invalid="ignore"):  # a rung of no pours for this quantity: NaN
+        return np.where(n > 0, np.sqrt(variance / np.where(n > 0, n, 1)), np.nan), dof
 
 
 def line_fit(tube_d, values, errors):
@@ -229,6 +230,7 @@ def extrapolations(table: pd.DataFrame, target: float, block: int, last: int) ->
                    if line_dof else (float("nan"), float("nan")))
             rows.append({"role": role, "quantity": column, "rungs": int(part[column].notna().sum()),
                          f"at tube/d = {target:g}": value, "±": err, "dof": dof, "chi2": chi2,
+                         "spread": bool(dof and np.nanmax(errors.where(part[column].notna())) > 0),
                          "line dof": line_dof, "p": p, "finest two": two[0], "finest two ±": two[1]})
     return pd.DataFrame(rows)
 
@@ -255,9 +257,9 @@ def markdown(table: pd.DataFrame, extra: pd.DataFrame) -> str:
         for _, r in extra.iterrows():
             residuals = f" and the line's residuals ({r['line dof']})" if r["line dof"] else ""
             note = (" (fewer than two rungs: no line)" if not np.isfinite(r[target])
-                    else f" (the pours' spread pooled over the rungs ({r['dof']} dof){residuals})" if r["dof"]
+                    else f" (the pours' spread pooled over the rungs ({r['dof']} dof){residuals})" if r["spread"]
                     else f" (no pours' spread: the line's residuals, {r['line dof']} dof)" if np.isfinite(r["±"])
-                    else " (no pours' spread and two rungs: the line is exact, no uncertainty)")
+                    else " (no pours' spread, or pours that agree, and two rungs: the line is exact, no uncertainty)")
             test = (f"χ² = {r['chi2']:.2g} on {r['line dof']} dof, p = {r['p']:.2g} (F test on ({r['line dof']}, "
                     f"{r['dof']}))" if np.isfinite(r["p"])
                     else "– (no pours' spread to test against)" if r["line dof"]

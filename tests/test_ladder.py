@@ -165,3 +165,13 @@ def test_a_run_short_of_the_requested_periods_gives_no_control_window(analysis_r
     row = ladder.run_row(run, 1, 1, periods=2)
     assert row["periods"] == 1 and np.isnan(row["last 1 T, inventory [d]"])
     assert np.isfinite(ladder.run_row(run, 1, 1, periods=1)["last 1 T, inventory [d]"])
+
+
+def test_a_rung_with_no_pours_of_a_quantity_gets_no_error():
+    """A rung none of whose pours has the quantity (no doubling stage yet): NaN, no warning."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        errors, dof = ladder.pooled_errors([2, 2, 0], [1.0, 2.0, np.nan])
+    assert dof == 2 and np.allclose(errors[:2], np.sqrt(5.0 / 2)) and np.isnan(errors[2])
