@@ -6,7 +6,9 @@ cd "$(dirname "$0")/../.."
 export TI_SKIP_VERSION_CHECK=1
 CTRL1=results/L1mm_side_floor_s0,results/L1mm_side_floor_s1
 BASE085=results/L0p85mm_baseline_s0
+CTRL085=results/L0p85mm_side_floor_s0
 LADDER="python -m analysis.ladder --periods 20 --rung results/W_baseline_s0_70,results/W_baseline_s1 results/W_side_floor_s0,results/W_side_floor_s1 --rung results/L1mm_baseline_s0,results/L1mm_baseline_s1 $CTRL1 --rung $BASE085 --figure docs/figures/ladder.png"
+LADDER10="python -m analysis.ladder --periods 10 --rung results/W_baseline_s0_70,results/W_baseline_s1 results/W_side_floor_s0,results/W_side_floor_s1 --rung results/L1mm_baseline_s0,results/L1mm_baseline_s1 $CTRL1 --rung $BASE085 $CTRL085"
 ENSEMBLE="python -m analysis.ensemble --periods 16 20 \"baseline, tube/d 6.67=results/W_baseline_s0_70,results/W_baseline_s1\" \"side wall + floor frictionless, tube/d 6.67=results/W_side_floor_s0,results/W_side_floor_s1\" \"baseline, tube/d 8=results/L1mm_baseline_s0,results/L1mm_baseline_s1\" \"side wall + floor frictionless, tube/d 8=$CTRL1\" \"baseline, tube/d 9.41=$BASE085\""
 {
 cat <<HEAD
@@ -14,8 +16,8 @@ cat <<HEAD
 
 The paper's silo, tube and drive with grains of 1.2 mm (tube/d 6.67), 1.0 mm (tube/d 8) and
 0.85 mm (tube/d 9.41), each rung a baseline and its side + floor frictionless control (two
-pours each at 1.2 and 1.0 mm; at 0.85 mm one pour of the baseline, its control not yet run to
-20 periods), from the committed digests (results/README.md says which run made each). This page is remade by
+pours each at 1.2 and 1.0 mm; at 0.85 mm one pour of the baseline, its control run to 10 of its
+20 periods: the last section), from the committed digests (results/README.md says which run made each). This page is remade by
 \`bash docs/figures/make_ladder_page.sh\`. The ladder's table, made by
 
     $LADDER
@@ -46,4 +48,16 @@ hosts' speeds differ by 20–40 %, so a cost is compared within a session only
 
 MID
 eval "$ENSEMBLE" | sed -n '/^Each realization/,$p' | tail -n +2
+cat <<TEN
+
+## Every rung over its first ten periods, controls included
+
+The 0.85 mm control (\`registry/deep/ladder_d0p85mm_frictionless_silo.json\`, from its
+baseline's bed) was stopped after 10 of its 20 periods, to be resumed; the three rungs over
+1–10 T, the controls' window their periods 6–10, made by
+
+    $LADDER10
+
+TEN
+eval "$LADDER10"
 } > docs/figures/ladder.md
