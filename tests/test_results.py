@@ -32,6 +32,8 @@ QUOTED = [
     ("docs/figures/ladder.md", "side wall + floor frictionless, tube/d 8", "L1mm_side_floor_s1", "L1mm_side_floor_s1",
      (16, 20)),
     ("docs/figures/ladder.md", "baseline, tube/d 9.41", "L0p85mm_baseline_s0", "L0p85mm_baseline_s0", (16, 20)),
+    ("docs/figures/ladder.md", "side wall + floor frictionless, tube/d 9.41", "L0p85mm_side_floor_s0",
+     "L0p85mm_side_floor_s0", (16, 20)),
 ]
 
 

@@ -7,17 +7,15 @@ export TI_SKIP_VERSION_CHECK=1
 CTRL1=results/L1mm_side_floor_s0,results/L1mm_side_floor_s1
 BASE085=results/L0p85mm_baseline_s0
 CTRL085=results/L0p85mm_side_floor_s0
-LADDER="python -m analysis.ladder --periods 20 --rung results/W_baseline_s0_70,results/W_baseline_s1 results/W_side_floor_s0,results/W_side_floor_s1 --rung results/L1mm_baseline_s0,results/L1mm_baseline_s1 $CTRL1 --rung $BASE085 --figure docs/figures/ladder.png"
-LADDER10="python -m analysis.ladder --periods 10 --rung results/W_baseline_s0_70,results/W_baseline_s1 results/W_side_floor_s0,results/W_side_floor_s1 --rung results/L1mm_baseline_s0,results/L1mm_baseline_s1 $CTRL1 --rung $BASE085 $CTRL085"
-ENSEMBLE="python -m analysis.ensemble --periods 16 20 \"baseline, tube/d 6.67=results/W_baseline_s0_70,results/W_baseline_s1\" \"side wall + floor frictionless, tube/d 6.67=results/W_side_floor_s0,results/W_side_floor_s1\" \"baseline, tube/d 8=results/L1mm_baseline_s0,results/L1mm_baseline_s1\" \"side wall + floor frictionless, tube/d 8=$CTRL1\" \"baseline, tube/d 9.41=$BASE085\""
+LADDER="python -m analysis.ladder --periods 20 --rung results/W_baseline_s0_70,results/W_baseline_s1 results/W_side_floor_s0,results/W_side_floor_s1 --rung results/L1mm_baseline_s0,results/L1mm_baseline_s1 $CTRL1 --rung $BASE085 $CTRL085 --figure docs/figures/ladder.png"
+ENSEMBLE="python -m analysis.ensemble --periods 16 20 \"baseline, tube/d 6.67=results/W_baseline_s0_70,results/W_baseline_s1\" \"side wall + floor frictionless, tube/d 6.67=results/W_side_floor_s0,results/W_side_floor_s1\" \"baseline, tube/d 8=results/L1mm_baseline_s0,results/L1mm_baseline_s1\" \"side wall + floor frictionless, tube/d 8=$CTRL1\" \"baseline, tube/d 9.41=$BASE085\" \"side wall + floor frictionless, tube/d 9.41=$CTRL085\""
 {
 cat <<HEAD
 # The ladder in grain size: tables
 
 The paper's silo, tube and drive with grains of 1.2 mm (tube/d 6.67), 1.0 mm (tube/d 8) and
 0.85 mm (tube/d 9.41), each rung a baseline and its side + floor frictionless control (two
-pours each at 1.2 and 1.0 mm; at 0.85 mm one pour of the baseline, its control run to 10 of its
-20 periods: the last section), from the committed digests (results/README.md says which run made each). This page is remade by
+pours each at 1.2 and 1.0 mm; one pour each at 0.85 mm), from the committed digests (results/README.md says which run made each). This page is remade by
 \`bash docs/figures/make_ladder_page.sh\`. The ladder's table, made by
 
     $LADDER
@@ -25,11 +23,10 @@ pours each at 1.2 and 1.0 mm; at 0.85 mm one pour of the baseline, its control r
 (the pours: ± is the standard error across them, none for a rung of one pour; the rungs'
 stages, each pour's; the extrapolation: a weighted line in d/tube through the rungs, each
 rung's error from the pours' variance pooled over the rungs with two pours (2 degrees of
-freedom), so the single 0.85 mm pour gets an error too; with three rungs the line is tested,
+freedom), so the single 0.85 mm pours get an error too; with three rungs the line is tested,
 its χ² on one degree of freedom against that variance (an F test on (1, 2)), and its ± pools
 the pours' and the line's residuals' estimates of the variance; beside it the line through
-the finest two rungs alone, the model's systematic; the controls have two rungs, an
-extrapolation without a test):
+the finest two rungs alone, the model's systematic; baselines and controls alike):
 
 HEAD
 eval "$LADDER" | grep -v '^wrote'
@@ -40,24 +37,12 @@ the run's own fluctuation), made by
 
     $ENSEMBLE
 
-The costs are those of three sessions on the same kind of 2-core VM (seed 0's 1.2 mm
+The costs are those of four sessions on the same kind of 2-core VM (seed 0's 1.2 mm
 baseline and control and 1 mm baseline on 2026-12-22, the 0.85 mm baseline in the eighth
-session, the others in the seventh, both on 2026-12-24, each run alone on both threads); the
-hosts' speeds differ by 20–40 %, so a cost is compared within a session only
-(benchmarks/RESULTS.md).
+session, its control in the ninth, the others in the seventh, all three on 2026-12-24, each
+run alone on both threads); the hosts' speeds differ by 20–40 %, so a cost is compared within
+a session only (benchmarks/RESULTS.md).
 
 MID
 eval "$ENSEMBLE" | sed -n '/^Each realization/,$p' | tail -n +2
-cat <<TEN
-
-## Every rung over its first ten periods, controls included
-
-The 0.85 mm control (\`registry/deep/ladder_d0p85mm_frictionless_silo.json\`, from its
-baseline's bed) was stopped after 10 of its 20 periods, to be resumed; the three rungs over
-1–10 T, the controls' window their periods 6–10, made by
-
-    $LADDER10
-
-TEN
-eval "$LADDER10"
 } > docs/figures/ladder.md
