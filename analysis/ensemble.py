@@ -50,11 +50,11 @@ def per_period(run) -> pd.DataFrame:
     return out
 
 
-def period_gaps(run_dir: Path, up_to: int | None = None) -> tuple[list[float], int]:
-    """Wall times [s] between consecutive period checkpoints in run.log, and how many periods
-    have no previous checkpoint to measure from (the first, and the first after a resume);
-    with ``up_to``, of the periods 1..up_to only."""
-    gaps, periods, last = [], set(), None
+def period_walls(run_dir: Path, up_to: int | None = None) -> dict[int, float]:
+    """Each checkpointed whole period's wall time [s] in run.log: the time since the previous
+    period's checkpoint in the same session, NaN for a period with none to measure from (the
+    first, and the first after a resume); with ``up_to``, the periods 1..up_to only."""
+    walls, last = {}, None
     for line in (Path(run_dir) / "run.log").read_text().splitlines():
         if _SESSION.match(line):
             last = None  # a (re)start: the next gap would hold the time the run stood stopped
@@ -64,11 +64,19 @@ def period_gaps(run_dir: Path, up_to: int | None = None) -> tuple[list[float], i
             k, t = int(hit.group(3)), datetime.fromisoformat(hit.group(1))
             if up_to is not None and k > up_to:
                 continue
-            if last is not None and last[0] == k - 1:
-                gaps.append((t - last[1]).total_seconds())
-            periods.add(k)
+            gap = (t - last[1]).total_seconds() if last is not None and last[0] == k - 1 else float("nan")
+            if np.isfinite(gap) or k not in walls:
+                walls[k] = gap
             last = (k, t)
-    return gaps, len(periods) - len(gaps)
+    return walls
+
+
+def period_gaps(run_dir: Path, up_to: int | None = None) -> tuple[list[float], int]:
+    """Wall times [s] between consecutive period checkpoints in run.log (``period_walls``), and
+    how many periods have no previous checkpoint to measure from."""
+    walls = period_walls(run_dir, up_to)
+    gaps = [w for w in walls.values() if np.isfinite(w)]
+    return gaps, len(walls) - len(gaps)
 
 
 def seconds_per_period(run_dir: Path, gaps: tuple[list[float], int] | None = None) -> float:

@@ -25,6 +25,11 @@ the pours' and the line's, are pooled for its error. Beside it the line through 
 rungs alone, the model's systematic. Without any spread (one pour a rung, or pours that agree)
 the line's error comes from its residuals alone (none with two rungs), which the table says.
 ``--figure`` draws each quantity against tube/d with the line and its band.
+
+``--at-target BASELINES [CONTROLS]``: runs of the system at the target (the paper-size runs),
+left out of the fit, each quantity set against the line at their own tube/d, the difference
+in units of the two errors combined; with ``--periods`` and ``--block 1`` a run of a few
+periods is compared period by period; drawn as black stars.
 """
 
 import argparse
@@ -44,11 +49,12 @@ def tube_over_d(run) -> float:
 
 
 def block_means(table: pd.DataFrame, column: str, block: int) -> dict[str, float]:
-    """Means of ``column`` over whole blocks of ``block`` periods ('1–10', '11–20', ...)."""
+    """Means of ``column`` over whole blocks of ``block`` periods ('1–10', '11–20', ...; '1', '2', ... for
+    blocks of one period)."""
     out = {}
     for start in range(1, len(table) - block + 2, block):
         rows = table[(table.period >= start) & (table.period < start + block)]
-        out[f"{start}–{start + block - 1}"] = float(rows[column].mean())
+        out[f"{start}" if block == 1 else f"{start}–{start + block - 1}"] = float(rows[column].mean())
     return out
 
 
@@ -206,21 +212,24 @@ QUANTITIES = {"baseline": ["inventory rise {blk} T [d]", "rise {blk} T [d]", "do
                           "last {last} T, lowest point [d]"]}
 
 
+def quantity_columns(part: pd.DataFrame, role: str, last: int) -> list[str]:
+    """The columns of ``part`` (one role's rows of ``ladder``) that QUANTITIES names for ``role``."""
+    columns = []
+    for name in QUANTITIES[role]:
+        if "{blk}" in name:
+            head, tail = name.split("{blk}")
+            columns += [c for c in part.columns if c.startswith(head) and c.endswith(tail) and not c.endswith("±")]
+        else:
+            columns.append(name.format(last=last))
+    return [c for c in columns if c in part]
+
+
 def extrapolations(table: pd.DataFrame, target: float, block: int, last: int) -> pd.DataFrame:
     """Each quantity of QUANTITIES extrapolated to tube/d = target (``extrapolate``)."""
     rows = []
-    for role, names in QUANTITIES.items():
+    for role in QUANTITIES:
         part = table[table.role == role]
-        columns = []
-        for name in names:
-            if "{blk}" in name:
-                columns += [c for c in part.columns if c.startswith(name.split("{blk}")[0])
-                            and c.endswith(name.split("{blk}")[1]) and not c.endswith("±")]
-            else:
-                columns.append(name.format(last=last))
-        for column in columns:
-            if column not in part:
-                continue
+        for column in quantity_columns(part, role, last):
             errors, dof = pooled_errors(part[column + " n"], part[column + " ±"])
             errors = pd.Series(errors, index=part.index)
             value, err = extrapolate(part["tube/d"], part[column], errors, target, dof)
@@ -235,14 +244,53 @@ def extrapolations(table: pd.DataFrame, target: float, block: int, last: int) ->
     return pd.DataFrame(rows)
 
 
-def markdown(table: pd.DataFrame, extra: pd.DataFrame) -> str:
-    def cell(value, err) -> str:
-        if isinstance(value, str):
-            return value
-        if not np.isfinite(value):
-            return "–"
-        return f"{value:.3g} ± {err:.2g}" if np.isfinite(err) and err > 0 else f"{value:.3g}"
+def against_the_line(table: pd.DataFrame, at: pd.DataFrame, last: int) -> pd.DataFrame:
+    """Runs at the target (``at``: rows of ``ladder``, not in the fit) against the ladder's line
+    at their own tube/d: per role and quantity, the runs' mean ± its standard error from the
+    pours' variance pooled over the ladder's rungs (``pooled_errors``: a single pour gets one, as
+    a rung's does), the line's value ± its error (``extrapolate`` with the pooled errors, as in
+    ``extrapolations``), and their difference in units of the two errors combined (NaN where
+    either is unknown)."""
+    rows = []
+    for _, run in at.iterrows():
+        part = table[table.role == run.role]
+        for column in quantity_columns(part, run.role, last):
+            if column not in run or not np.isfinite(run[column]):
+                continue
+            n = part[column + " n"]
+            errors, dof = pooled_errors(n, part[column + " ±"])
+            line, line_err = extrapolate(part["tube/d"], part[column], pd.Series(errors, index=part.index),
+                                         run["tube/d"], dof)
+            variance = np.nanmax(errors**2 * n) if dof else float("nan")  # the same for every rung
+            err = float(np.sqrt(variance / run[column + " n"]))
+            sigma = np.hypot(err, line_err)
+            rows.append({"role": run.role, "quantity": column, "tube/d": run["tube/d"], "pours": run.pours,
+                         "run": run[column], "run ±": err, "line": line, "line ±": line_err,
+                         "difference [σ]": (run[column] - line) / sigma if sigma > 0 else float("nan")})
+    return pd.DataFrame(rows)
 
+
+def cell(value, err) -> str:
+    if isinstance(value, str):
+        return value
+    if not np.isfinite(value):
+        return "–"
+    return f"{value:.3g} ± {err:.2g}" if np.isfinite(err) and err > 0 else f"{value:.3g}"
+
+
+def markdown_against(rows: pd.DataFrame) -> str:
+    """``against_the_line``'s table as Markdown."""
+    lines = ["| role | quantity | tube/d | pours | the run(s) | the ladder's line there | difference |",
+             "|---|---|---|---|---|---|---|"]
+    for _, r in rows.iterrows():
+        diff = f"{r['difference [σ]']:+.1f} σ" if np.isfinite(r["difference [σ]"]) else (
+            f"{r['run'] - r['line']:+.3g} (no error to compare with)" if np.isfinite(r["line"]) else "–")
+        lines.append(f"| {r['role']} | {r['quantity']} | {r['tube/d']:.3g} | {r['pours']} | "
+                     f"{cell(r['run'], r['run ±'])} | {cell(r['line'], r['line ±'])} | {diff} |")
+    return "\n".join(lines)
+
+
+def markdown(table: pd.DataFrame, extra: pd.DataFrame) -> str:
     numeric = [c for c in table.columns
                if not c.endswith((" ±", " n")) and c not in ("role", "runs", "stages", "pours")]
     lines = ["| role | pours | " + " | ".join(numeric) + " |", "|" + "---|" * (len(numeric) + 2)]
@@ -272,11 +320,13 @@ def markdown(table: pd.DataFrame, extra: pd.DataFrame) -> str:
 PAPER_DOUBLING_ONSET_T = 9.0  # the paper's periodic stage 2–9 T, then doubling (docs/MODEL.md §7)
 
 
-def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int) -> None:
+def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int,
+           at: pd.DataFrame | None = None) -> None:
     """One panel per baseline block of the inventory rise, one with the control's three
     measures over its last periods, one with the doubling onset (the paper's 9 T drawn): each
     rung's mean ± its standard error (the onset's detector resolution beside it, thin grey),
-    and the line in d/tube with its band (the pooled errors, ``extrapolate``)."""
+    and the line in d/tube with its band (the pooled errors, ``extrapolate``); the runs at the
+    target (``at``, not in the fit) as black stars."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -287,9 +337,16 @@ def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int
         panels.append(("control", [f"last {last} T, {m} [d]" for m in ("inventory", "period mean", "lowest point")]))
     panels.append(("baseline", ["doubling from [T]"]))
     fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.4), squeeze=False)
-    grid = np.linspace(min(table["tube/d"].min(), target) * 0.95, max(table["tube/d"].max(), target) * 1.05, 50)
+    at = table.iloc[:0] if at is None else at
+    far = max(table["tube/d"].max(), target, at["tube/d"].max() if len(at) else target)
+    grid = np.linspace(min(table["tube/d"].min(), target) * 0.95, far * 1.05, 50)
     for ax, (role, columns) in zip(axes[0], panels):
         part = table[table.role == role]
+        there = at[at.role == role]
+        for k, column in enumerate(columns):
+            if column in there and there[column].notna().any():
+                ax.errorbar(there["tube/d"], there[column], yerr=there[column + " ±"].fillna(0), fmt="*",
+                            ms=10, color="k", capsize=3, label="at the target (not fitted)" if k == 0 else None)
         for k, column in enumerate(columns):
             shift = 1 + 0.01 * (k - (len(columns) - 1) / 2)  # side by side where a panel has several
             if column == "doubling from [T]":  # the detector's own resolution, a systematic: thin bars
@@ -320,27 +377,35 @@ def main(argv=None) -> int:
                     help="BASELINES [CONTROLS]: comma-separated run directories (or digests) of one grain "
                          "size, its baselines and, where they have run, its controls")
     ap.add_argument("--target", type=float, default=13.3, help="tube/d to extrapolate to (the paper's: 13.3)")
+    ap.add_argument("--at-target", nargs="+", default=None, metavar="RUNS",
+                    help="BASELINES [CONTROLS] of the system at the target (the paper-size runs): not fitted, "
+                         "set against the ladder's line at their tube/d")
     ap.add_argument("--block", type=int, default=10, help="periods per block of the baseline's rise")
     ap.add_argument("--last", type=int, default=5, help="the control's last periods")
     ap.add_argument("--periods", type=int, default=None,
                     help="use each run's first PERIODS periods only (blocks, the control's last periods)")
     ap.add_argument("--figure", type=Path, default=None)
     args = ap.parse_args(argv)
-    if any(len(r) > 2 for r in args.rung):
-        ap.error("--rung takes BASELINES and at most one CONTROLS (comma-separated run directories)")
+    if any(len(r) > 2 for r in args.rung) or (args.at_target and len(args.at_target) > 2):
+        ap.error("--rung and --at-target take BASELINES and at most one CONTROLS (comma-separated run directories)")
     def runs(group: str) -> list:
         return [load_run(Path(p)) for p in group.split(",") if p]
 
     try:
         rungs = [(runs(r[0]), runs(r[1]) if len(r) == 2 else []) for r in args.rung]
+        target_runs = [(runs(g[0]), runs(g[1]) if len(g) == 2 else [])] if (g := args.at_target) else []
     except (FileNotFoundError, OSError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     table = ladder(rungs, args.block, args.last, args.periods)
     extra = extrapolations(table, args.target, args.block, args.last)
     print(markdown(table, extra))
+    at = ladder(target_runs, args.block, args.last, args.periods) if target_runs else None
+    if at is not None:
+        print("\nAt the target (not fitted):\n\n" + markdown(at, at.iloc[:0]) + "\n")
+        print(markdown_against(against_the_line(table, at, args.last)))
     if args.figure:
-        figure(table, args.target, args.figure, args.block, args.last)
+        figure(table, args.target, args.figure, args.block, args.last, at)
         print(f"wrote {args.figure}")
     return 0
 

@@ -60,7 +60,7 @@ def test_periods_cuts_a_longer_pour_to_the_others_length(analysis_run):
     cut = ladder.run_row(run, 1, 1, periods=0)
     assert full["periods"] == 1 and cut["periods"] == 0
     assert np.isfinite(full["last 1 T, inventory [d]"]) and np.isnan(cut["last 1 T, inventory [d]"])
-    assert "inventory rise 1–1 T [d]" in full and "inventory rise 1–1 T [d]" not in cut
+    assert "inventory rise 1 T [d]" in full and "inventory rise 1 T [d]" not in cut
 
 
 def test_a_rung_without_its_control_gives_its_baseline_only(analysis_run, capsys, tmp_path):
@@ -175,3 +175,29 @@ def test_a_rung_with_no_pours_of_a_quantity_gets_no_error():
         warnings.simplefilter("error")
         errors, dof = ladder.pooled_errors([2, 2, 0], [1.0, 2.0, np.nan])
     assert dof == 2 and np.allclose(errors[:2], np.sqrt(5.0 / 2)) and np.isnan(errors[2])
+
+
+def test_a_run_at_the_target_is_set_against_the_line_with_the_pooled_spread():
+    """--at-target: a run left out of the fit is compared with the ladder's line at its own
+    tube/d; a single pour gets its error from the rungs' pooled pour-to-pour variance."""
+    truth = lambda td: 120.0 - 300.0 / td  # noqa: E731
+    tube_d = np.array([6.67, 8.0, 9.4])
+    col = "inventory rise 1 T [d]"
+    table = pd.DataFrame({"role": "baseline", "pours": 2, "tube/d": tube_d, col: truth(tube_d),
+                          col + " ±": 1.0, col + " n": 2})
+    at = pd.DataFrame({"role": ["baseline"], "pours": [1], "tube/d": [40 / 3], col: [truth(40 / 3) + 3.0],
+                       col + " ±": [np.nan], col + " n": [1]})
+    row = ladder.against_the_line(table, at, 5).iloc[0]
+    line, line_err = ladder.extrapolate(tube_d, truth(tube_d), [1.0] * 3, 40 / 3, 3)
+    assert row["quantity"] == col and row["line"] == pytest.approx(truth(40 / 3)) and row["line ±"] == line_err
+    assert row["run ±"] == pytest.approx(np.sqrt(2.0))  # variance n·error² = 2, over its one pour
+    assert row["difference [σ]"] == pytest.approx(3.0 / np.hypot(np.sqrt(2.0), line_err))
+    assert "+" in ladder.markdown_against(ladder.against_the_line(table, at, 5)).splitlines()[-1]
+
+
+def test_the_command_prints_and_draws_the_runs_at_the_target(analysis_run, capsys, tmp_path):
+    assert ladder.main(["--rung", str(analysis_run), "--at-target", str(analysis_run), "--block", "1",
+                        "--figure", str(tmp_path / "ladder.png")]) == 0
+    out = capsys.readouterr().out
+    assert "At the target (not fitted)" in out and "| baseline | inventory rise 1 T [d] |" in out
+    assert (tmp_path / "ladder.png").stat().st_size > 0
