@@ -123,13 +123,17 @@ def tracer_summary(run, k, whole: int) -> dict:
     T = run.period
     chosen = float(run.tracers.tracer_period.sel(tracer=k)) * T if "tracer_period" in run.tracers else 0.0
     tr = run.tracers.sel(tracer=[k]).sel(time=slice(chosen, None))
+    out = {"tracer": int(k), "set_period": chosen / T, "z0_m": float(tr.tracer_z0.values[0]),
+           "mean_down_acceleration_g": None, "mean_up_acceleration_g": None,
+           "oscillation_amplitude_m": None, "phase_lag_periods": None}
+    if tr.sizes["time"] < 3:  # a set the run has not reached (stopped before its period): nothing to measure
+        return out
     kin = tracer_kinematics(tr)
     acc = acceleration_phases(kin.acceleration)
-    span = int(np.floor((float(tr.time[-1]) - chosen) / T + 1e-9)) if tr.sizes["time"] else 0
+    span = int(np.floor((float(tr.time[-1]) - chosen) / T + 1e-9))
     start = chosen + (min(2.0, span - 1) * T if chosen == 0.0 else 0.0)
-    out = {"tracer": int(k), "set_period": chosen / T, "z0_m": float(tr.tracer_z0.values[0]),
-           "mean_down_acceleration_g": _num(acc.down.values[0]), "mean_up_acceleration_g": _num(acc.up.values[0]),
-           "oscillation_amplitude_m": None, "phase_lag_periods": None}
+    out["mean_down_acceleration_g"] = _num(acc.down.values[0])
+    out["mean_up_acceleration_g"] = _num(acc.up.values[0])
     if span >= 1 and whole >= 1:
         out["oscillation_amplitude_m"] = _num(oscillation_amplitude(kin.displacement, T, start=start).values[0])
         tube = run.series.tube_z.sel(time=tr.time)

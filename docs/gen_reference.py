@@ -59,6 +59,7 @@ API_MODULES: dict[str, tuple[str, list[str]]] = {
         "analysis.ensemble",
         "analysis.ladder",
         "analysis.digest",
+        "analysis.run_page",
         "analysis.sweep",
         "analysis.tables",
         "analysis.figures",

@@ -234,3 +234,16 @@ def test_stage_boundary_of_a_growing_doubling_series_and_its_steady_terminal_sta
                                         "period-doubling terminal"]
     assert abs(stages[2].start - 12 * T) <= stages[2].uncertainty == pytest.approx(3 * T)
     assert abs(stages[3].start - 30 * T) <= stages[3].uncertainty == pytest.approx(T)  # steady from 30 T
+
+
+def test_a_tracer_set_the_run_has_not_reached_is_reported_as_unmeasured(analysis_run):
+    """A run stopped before a tracer set's period (the paper-size run's sets at 5 and 20 T after
+    a few periods): that set's summary holds no numbers, and the report does not fail."""
+    from analysis.report import summarize, tracer_summary
+
+    run = an.load_run(analysis_run)
+    k = int(run.tracers.tracer.values[0])
+    run.tracers["tracer_period"] = run.tracers.tracer_period.where(run.tracers.tracer != k, 5.0)
+    out = tracer_summary(run, k, 1)
+    assert out["set_period"] == 5.0 and out["mean_up_acceleration_g"] is None and out["phase_lag_periods"] is None
+    assert any(t["mean_up_acceleration_g"] is not None for t in summarize(run)[0]["tracers"])
