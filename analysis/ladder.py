@@ -335,17 +335,20 @@ def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int
     panels = [("baseline", [c]) for c in table.columns if c.startswith("inventory rise") and c.endswith("[d]")]
     if (table.role == "control").any():
         panels.append(("control", [f"last {last} T, {m} [d]" for m in ("inventory", "period mean", "lowest point")]))
-    panels.append(("baseline", ["doubling from [T]"]))
+    if table["doubling from [T]"].notna().any():
+        panels.append(("baseline", ["doubling from [T]"]))
     fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.4), squeeze=False)
     at = table.iloc[:0] if at is None else at
+    compared = against_the_line(table, at, last) if len(at) else pd.DataFrame(columns=["role", "quantity", "run ±"])
     far = max(table["tube/d"].max(), target, at["tube/d"].max() if len(at) else target)
     grid = np.linspace(min(table["tube/d"].min(), target) * 0.95, far * 1.05, 50)
     for ax, (role, columns) in zip(axes[0], panels):
         part = table[table.role == role]
         there = at[at.role == role]
         for k, column in enumerate(columns):
-            if column in there and there[column].notna().any():
-                ax.errorbar(there["tube/d"], there[column], yerr=there[column + " ±"].fillna(0), fmt="*",
+            if column in there and there[column].notna().any():  # its error as against_the_line gives it
+                err = compared[(compared.role == role) & (compared.quantity == column)]["run ±"].fillna(0)
+                ax.errorbar(there["tube/d"], there[column], yerr=err.to_numpy()[:1] if len(err) else None, fmt="*",
                             ms=10, color="k", capsize=3, label="at the target (not fitted)" if k == 0 else None)
         for k, column in enumerate(columns):
             shift = 1 + 0.01 * (k - (len(columns) - 1) / 2)  # side by side where a panel has several

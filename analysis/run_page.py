@@ -73,12 +73,13 @@ def page(run, figures: Path | None = None, prefix: str = "") -> str:
     T = run.period
     rows = period_rows(run)
     sec = seconds_per_period(run.path)
+    measured = int(rows["wall [s]"].notna().sum())
     n = run.spec["particles"]["count"]
     title = run.spec.get("name", run.name)
     lines = [f"## {title}: {summary['periods']:.2f} periods ({summary['status']})", "",
              markdown(pd.DataFrame({"quantity": list(setup(run)), run.name: list(setup(run).values())})), "",
              "### Per period", "", markdown(rows), "",
-             f"Cost: {sec:.0f} s per period (the median of {int(rows['wall [s]'].notna().sum())} measured periods), "
+             f"Cost: {sec:.0f} s per period (the median of the {measured} measured period{'s' * (measured > 1)}), "
              f"{steps_per_period(run) * n / sec:.3g} particle-steps/s ({steps_per_period(run):.0f} steps a period, "
              f"{n:,} particles)." if np.isfinite(sec) else "Cost: no period's wall time measured in run.log.", "",
              "### Stages", "", *stage_lines(summary, T)]
