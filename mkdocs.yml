@@ -70,5 +70,6 @@ nav:
       - Control laws table: figures/control_laws.md
       - The controls in the paper's silo: figures/wide_silo_controls.md
       - The ladder in grain size: figures/ladder.md
+      - "The paper-size run: its first periods": figures/paper_size.md
       - The runs' digests: results/README.md
   - Changelog: changelog.md

@@ -59,3 +59,13 @@ def test_every_digest_is_listed_in_the_results_page():
     listed = (ROOT / "results" / "README.md").read_text()
     for d in sorted(p for p in (ROOT / "results").iterdir() if p.is_dir()):
         assert f"`{d.name}`" in listed, f"results/{d.name} is not in results/README.md"
+
+
+def test_the_paper_size_page_is_remade_from_its_digest():
+    """docs/figures/paper_size.md's per-period table, cost and stages are those its digest gives."""
+    from analysis.load import load_run
+    from analysis.run_page import page
+
+    made = page(load_run(ROOT / "results" / "paper_size_s0")).split("### Per period")[1].strip()
+    committed = (ROOT / "docs" / "figures" / "paper_size.md").read_text().split("### Per period")[1]
+    assert made == committed.split("\n### Figures")[0].strip()

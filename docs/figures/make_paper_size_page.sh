@@ -1,0 +1,44 @@
+#!/bin/bash
+# Remakes docs/figures/paper_size.md and its figures from the committed digest of the paper-size
+# run (results/paper_size_s0) and the ladder's digests: bash docs/figures/make_paper_size_page.sh
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+export TI_SKIP_VERSION_CHECK=1
+RUN=${RUN:-results/paper_size_s0}  # the digest (another run directory for a look before it is digested)
+# the ladder's pours, as in make_ladder_page.sh
+BASE12=results/W_baseline_s0_70,results/W_baseline_s1
+BASE1=results/L1mm_baseline_s0,results/L1mm_baseline_s1
+BASE085=results/L0p85mm_baseline_s0
+PERIODS=$(python -c "from analysis.load import load_run; r = load_run('$RUN'); print(int(float(r.series.time[-1]) / r.period + 1e-9))")  # its whole periods
+PAGE="python -m analysis.run_page $RUN --figures docs/figures --prefix paper_size"
+LADDER="python -m analysis.ladder --block 1 --periods $PERIODS --rung $BASE12 --rung $BASE1 --rung $BASE085 --at-target $RUN --figure docs/figures/paper_size_vs_ladder.png"
+{
+cat <<HEAD
+# The paper-size run: its first $PERIODS periods
+
+The paper's own system (\`registry/deep/paper_size.json\`: 200,000 spheres of 0.6 mm in the
+paper's 28.2 mm silo, the 8 mm tube, tube/d 13.3, A = 12.42 mm, f = 10 Hz, poured at random,
+seed 0), one realization, run on the two cores of the project's CPU machine as far as a
+session allowed (results/README.md gives the command and where the run stands). This page is
+remade from its digest by \`bash docs/figures/make_paper_size_page.sh\`; made by
+
+    $PAGE
+
+HEAD
+eval "$PAGE" | grep -v '^wrote'
+cat <<MID
+
+## Against the ladder, period by period
+
+Each whole period's inventory rise (Eq. 29) and period-mean rise of the ladder's baselines
+(1.2, 1.0 and 0.85 mm in the same silo, tube and drive: docs/figures/ladder.md), a line in
+d/tube through them, set against this run at its own tube/d (not fitted; its error from the
+ladder's pooled pour-to-pour variance, as for a rung of one pour), made by
+
+    $LADDER
+
+![the paper-size run against the ladder](paper_size_vs_ladder.png)
+
+MID
+eval "$LADDER" | grep -v '^wrote' | sed -n '/^At the target/,$p'
+} > docs/figures/paper_size.md
