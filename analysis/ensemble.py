@@ -79,6 +79,11 @@ def period_gaps(run_dir: Path, up_to: int | None = None) -> tuple[list[float], i
     return gaps, len(walls) - len(gaps)
 
 
+def steps_per_period(run) -> float:
+    """Time steps in one period of the drive (the period over the run's dt; NaN without dt)."""
+    return run.period / run.series.attrs.get("dt_s", float("nan"))
+
+
 def seconds_per_period(run_dir: Path, gaps: tuple[list[float], int] | None = None) -> float:
     """Median wall time between consecutive checkpoints one period apart within one session of
     run.log [s] (a first period, which includes compiling, and a gap across a resume are not
@@ -113,8 +118,7 @@ def realization_row(run, first: int, last: int) -> dict:
                     for c in WINDOW_SPREAD})
     gaps = period_gaps(run.path)
     sec = seconds_per_period(run.path, gaps)
-    dt = run.series.attrs.get("dt_s", float("nan"))
-    steps = run.period / dt
+    steps = steps_per_period(run)
     row.update({"wall per period [s]": sec, "wall [min]": wall_minutes(run.path, gaps), "steps/s": steps / sec,
                 "particle-steps/s": steps * run.spec["particles"]["count"] / sec})
     return row

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .ensemble import per_period, period_gaps, seconds_per_period, wall_minutes
+from .ensemble import per_period, period_gaps, seconds_per_period, steps_per_period, wall_minutes
 from .load import load_run
 
 
@@ -181,7 +181,7 @@ def run_row(run, block: int, last: int, periods: int | None = None) -> dict:
     row["stages"] = ", ".join(f"{st.name} {st.start / T:.0f}–{st.end / T:.0f}" for st in stages)
     gaps = period_gaps(run.path, periods)
     sec = seconds_per_period(run.path, gaps)
-    steps = T / run.series.attrs.get("dt_s", float("nan"))
+    steps = steps_per_period(run)
     row["wall per period [s]"] = sec
     row["wall [min]"] = wall_minutes(run.path, gaps)
     row["particle-steps/s"] = steps * run.spec["particles"]["count"] / sec

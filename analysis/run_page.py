@@ -17,7 +17,7 @@ import pandas as pd
 
 from taichi_dem.apps.cli import EXIT_BAD_INPUT, make_parser
 
-from .ensemble import period_walls, seconds_per_period
+from .ensemble import period_walls, seconds_per_period, steps_per_period
 from .figures import fig_column_height, fig_rise_measures
 from .load import load_run
 from .report import summarize
@@ -27,10 +27,6 @@ PERIOD_COLUMNS = {"period": "period", "particles in tube": "grains in the tube",
                   "bed mean [mm]": "outside bed [mm]", "rise mean [d]": "rise, mean [d]",
                   "rise sd [d]": "rise, sd [d]", "inventory rise mean [d]": "inventory rise [d]",
                   "rise at lowest [d]": "rise at lowest [d]"}
-
-
-def steps_per_period(run) -> float:
-    return run.period / run.series.attrs.get("dt_s", float("nan"))
 
 
 def period_rows(run) -> pd.DataFrame:
@@ -74,10 +70,11 @@ def page(run, figures: Path | None = None, prefix: str = "") -> str:
     rows = period_rows(run)
     sec = seconds_per_period(run.path)
     measured = int(rows["wall [s]"].notna().sum())
+    numbers = setup(run)
     n = run.spec["particles"]["count"]
     title = run.spec.get("name", run.name)
     lines = [f"## {title}: {summary['periods']:.2f} periods ({summary['status']})", "",
-             markdown(pd.DataFrame({"quantity": list(setup(run)), run.name: list(setup(run).values())})), "",
+             markdown(pd.DataFrame({"quantity": list(numbers), run.name: list(numbers.values())})), "",
              "### Per period", "", markdown(rows), "",
              f"Cost: {sec:.0f} s per period (the median of the {measured} measured period{'s' * (measured > 1)}), "
              f"{steps_per_period(run) * n / sec:.3g} particle-steps/s ({steps_per_period(run):.0f} steps a period, "
