@@ -29,10 +29,12 @@ the line's error comes from its residuals alone (none with two rungs), which the
 ``--at-target BASELINES [CONTROLS]``: runs of the system at the target (the paper-size runs),
 left out of the fit, each quantity set against the line at their own tube/d, the difference
 in units of the two errors combined; with ``--periods`` and ``--block 1`` a run of a few
-periods is compared period by period; drawn as black stars.
+periods is compared period by period, also as one row per period (``by_period``); drawn as
+black stars.
 """
 
 import argparse
+import re
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -290,6 +292,32 @@ def markdown_against(rows: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+PER_PERIOD = re.compile(r"^(inventory rise|rise) (\d+) T \[d\]$")  # a block of one period ('--block 1')
+
+
+def by_period(rows: pd.DataFrame) -> pd.DataFrame:
+    """``against_the_line``'s rows of one role and one-period blocks as one row per period:
+    the inventory rise and the period-mean rise, each with the line and the difference."""
+    out = {}
+    for _, r in rows.iterrows():
+        hit = PER_PERIOD.match(r["quantity"])
+        if hit:
+            name = "inventory rise" if hit.group(1) == "inventory rise" else "period-mean rise"
+            row = out.setdefault(int(hit.group(2)), {"period": int(hit.group(2))})
+            diff = r["difference [σ]"]
+            row.update({f"{name} [d]": cell(r["run"], r["run ±"]),
+                        f"{name}: the line [d]": cell(r["line"], r["line ±"]),
+                        f"{name}: difference": f"{diff:+.1f} σ" if np.isfinite(diff) else "–"})
+    return pd.DataFrame([out[k] for k in sorted(out)]).fillna("–")  # a quantity a period lacks
+
+
+def markdown_by_period(table: pd.DataFrame) -> str:
+    """``by_period``'s table as Markdown."""
+    lines = ["| " + " | ".join(table.columns) + " |", "|" + "---|" * len(table.columns)]
+    lines += ["| " + " | ".join(str(v) for v in r) + " |" for r in table.itertuples(index=False)]
+    return "\n".join(lines)
+
+
 def markdown(table: pd.DataFrame, extra: pd.DataFrame) -> str:
     numeric = [c for c in table.columns
                if not c.endswith((" ±", " n")) and c not in ("role", "runs", "stages", "pours")]
@@ -406,7 +434,12 @@ def main(argv=None) -> int:
     at = ladder(target_runs, args.block, args.last, args.periods) if target_runs else None
     if at is not None:
         print("\nAt the target (not fitted):\n\n" + markdown(at, at.iloc[:0]) + "\n")
-        print(markdown_against(against_the_line(table, at, args.last)))
+        against = against_the_line(table, at, args.last)
+        print(markdown_against(against))
+        for role in at.role:
+            periods = by_period(against[against.role == role])
+            if len(periods):
+                print(f"\nPeriod by period ({role}):\n\n" + markdown_by_period(periods))
     if args.figure:
         figure(table, args.target, args.figure, args.block, args.last, at)
         print(f"wrote {args.figure}")

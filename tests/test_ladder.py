@@ -201,3 +201,18 @@ def test_the_command_prints_and_draws_the_runs_at_the_target(analysis_run, capsy
     out = capsys.readouterr().out
     assert "At the target (not fitted)" in out and "| baseline | inventory rise 1 T [d] |" in out
     assert (tmp_path / "ladder.png").stat().st_size > 0
+
+
+def test_one_period_blocks_at_the_target_become_one_row_per_period():
+    """by_period: the run's one-period blocks, its inventory and period-mean rise each with the
+    line and the difference, one row per period in order; longer blocks are left out."""
+    rows = pd.DataFrame({"role": "baseline", "quantity": ["rise 2 T [d]", "inventory rise 2 T [d]",
+                                                          "inventory rise 1 T [d]", "inventory rise 1–10 T [d]"],
+                         "run": [40.0, 9.0, 5.0, 7.0], "run ±": [2.0, 0.5, 0.5, 0.5],
+                         "line": [44.0, 11.0, 4.0, 7.0], "line ±": [3.0, 0.5, 0.5, 0.5],
+                         "difference [σ]": [-1.1, -2.8, 1.4, 0.0]})
+    table = ladder.by_period(rows)
+    assert list(table.period) == [1, 2]
+    assert table.loc[1, "inventory rise [d]"] == "9 ± 0.5" and table.loc[1, "period-mean rise: difference"] == "-1.1 σ"
+    assert table.loc[0, "inventory rise: the line [d]"] == "4 ± 0.5" and table.loc[0, "period-mean rise [d]"] == "–"
+    assert ladder.markdown_by_period(table).splitlines()[2].startswith("| 1 | 5 ± 0.5 | 4 ± 0.5 | +1.4 σ |")

@@ -69,3 +69,11 @@ def test_the_paper_size_page_is_remade_from_its_digest():
     made = page(load_run(ROOT / "results" / "paper_size_s0")).split("### Per period")[1].strip()
     committed = (ROOT / "docs" / "figures" / "paper_size.md").read_text().split("### Per period")[1]
     assert made == committed.split("\n### Figures")[0].strip()
+
+
+def test_the_results_page_quotes_the_paper_size_runs_periods_as_its_page_gives_them():
+    """docs/RESULTS.md's period-by-period table of the paper-size run is the one its page
+    (docs/figures/paper_size.md, remade from the digests by make_paper_size_page.sh) prints."""
+    made = (ROOT / "docs" / "figures" / "paper_size.md").read_text().split("Period by period (baseline):")[1]
+    table = "\n".join(line for line in made.strip().splitlines() if line.startswith("|"))
+    assert table.count("\n") >= 2 and table in (ROOT / "docs" / "RESULTS.md").read_text()
