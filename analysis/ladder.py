@@ -30,7 +30,7 @@ the line's error comes from its residuals alone (none with two rungs), which the
 left out of the fit, each quantity set against the line at their own tube/d, the difference
 in units of the two errors combined; with ``--periods`` and ``--block 1`` a run of a few
 periods is compared period by period, also as one row per period (``by_period``); drawn as
-black stars.
+black stars, and with ``--period-figure`` against the period (``period_figure``).
 """
 
 import argparse
@@ -402,6 +402,40 @@ def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int
     fig.savefig(path, dpi=130)
 
 
+def period_figure(table: pd.DataFrame, against: pd.DataFrame, path: Path) -> None:
+    """The runs at the target against the ladder period by period (``--block 1``): per measure
+    (the inventory rise, the period-mean rise), the line's value at the target with its band
+    and the run(s) with their error against the period, each rung's own periods faint beside."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+    for ax, measure in zip(axes, ("inventory rise", "rise")):
+        rows = [(int(hit.group(2)), r) for _, r in against.iterrows()
+                if (hit := PER_PERIOD.match(r["quantity"])) and hit.group(1) == measure]
+        if not rows:
+            continue
+        k = np.array([k for k, _ in rows])
+        rows = pd.DataFrame([r for _, r in rows])
+        for _, rung in table[table.role == "baseline"].sort_values("tube/d").iterrows():
+            columns = [f"{measure} {j} T [d]" for j in k]
+            ax.plot(k, [rung.get(c, np.nan) for c in columns], "-", lw=0.8, alpha=0.5,
+                    label=f"tube/d {rung['tube/d']:.3g} ({rung['pours']} pour{'s' * (rung['pours'] > 1)})")
+        ax.plot(k, rows["line"], "-", color="C3", label=f"the line at tube/d {rows['tube/d'].iloc[0]:.3g}")
+        ax.fill_between(k, rows["line"] - rows["line ±"], rows["line"] + rows["line ±"], color="C3", alpha=0.2)
+        ax.errorbar(k, rows["run"], yerr=rows["run ±"].fillna(0), fmt="*", ms=9, color="k", capsize=3,
+                    label="at the target (not fitted)")
+        ax.set_xlabel("period")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.set_ylabel(f"{'period-mean rise' if measure == 'rise' else measure} [d]")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rung", nargs="+", action="append", required=True, metavar="RUNS",
@@ -416,9 +450,13 @@ def main(argv=None) -> int:
     ap.add_argument("--periods", type=int, default=None,
                     help="use each run's first PERIODS periods only (blocks, the control's last periods)")
     ap.add_argument("--figure", type=Path, default=None)
+    ap.add_argument("--period-figure", type=Path, default=None,
+                    help="with --at-target and --block 1: the runs at the target against the line, period by period")
     args = ap.parse_args(argv)
     if any(len(r) > 2 for r in args.rung) or (args.at_target and len(args.at_target) > 2):
         ap.error("--rung and --at-target take BASELINES and at most one CONTROLS (comma-separated run directories)")
+    if args.period_figure and not (args.at_target and args.block == 1):
+        ap.error("--period-figure draws the runs at the target period by period: it needs --at-target and --block 1")
     def runs(group: str) -> list:
         return [load_run(Path(p)) for p in group.split(",") if p]
 
@@ -443,6 +481,9 @@ def main(argv=None) -> int:
     if args.figure:
         figure(table, args.target, args.figure, args.block, args.last, at)
         print(f"wrote {args.figure}")
+    if args.period_figure and at is not None:
+        period_figure(table, against, args.period_figure)
+        print(f"wrote {args.period_figure}")
     return 0
 
 

@@ -197,10 +197,20 @@ def test_a_run_at_the_target_is_set_against_the_line_with_the_pooled_spread():
 
 def test_the_command_prints_and_draws_the_runs_at_the_target(analysis_run, capsys, tmp_path):
     assert ladder.main(["--rung", str(analysis_run), "--at-target", str(analysis_run), "--block", "1",
-                        "--figure", str(tmp_path / "ladder.png")]) == 0
+                        "--figure", str(tmp_path / "ladder.png"),
+                        "--period-figure", str(tmp_path / "periods.png")]) == 0
     out = capsys.readouterr().out
     assert "At the target (not fitted)" in out and "| baseline | inventory rise 1 T [d] |" in out
-    assert (tmp_path / "ladder.png").stat().st_size > 0
+    assert "Period by period (baseline):" in out and "\n| 1 | " in out.split("Period by period")[1]
+    assert (tmp_path / "ladder.png").stat().st_size > 0 and (tmp_path / "periods.png").stat().st_size > 0
+
+
+def test_the_period_figure_needs_runs_at_the_target_in_one_period_blocks(analysis_run, capsys, tmp_path):
+    for extra in ([], ["--at-target", str(analysis_run)]):  # no runs at the target; blocks of ten
+        with pytest.raises(SystemExit) as stop:
+            ladder.main(["--rung", str(analysis_run), *extra, "--period-figure", str(tmp_path / "p.png")])
+        assert stop.value.code == 2 and "--period-figure" in capsys.readouterr().err
+    assert not (tmp_path / "p.png").exists()
 
 
 def test_one_period_blocks_at_the_target_become_one_row_per_period():

@@ -11,7 +11,7 @@ BASE1=results/L1mm_baseline_s0,results/L1mm_baseline_s1
 BASE085=results/L0p85mm_baseline_s0
 PERIODS=$(python -c "from analysis.load import load_run; r = load_run('$RUN'); print(int(float(r.series.time[-1]) / r.period + 1e-9))")  # its whole periods
 PAGE="python -m analysis.run_page $RUN --figures docs/figures --prefix paper_size"
-LADDER="python -m analysis.ladder --block 1 --periods $PERIODS --rung $BASE12 --rung $BASE1 --rung $BASE085 --at-target $RUN --figure docs/figures/paper_size_vs_ladder.png"
+LADDER="python -m analysis.ladder --block 1 --periods $PERIODS --rung $BASE12 --rung $BASE1 --rung $BASE085 --at-target $RUN --period-figure docs/figures/paper_size_vs_ladder.png"
 {
 cat <<HEAD
 # The paper-size run: its first $PERIODS periods
@@ -33,7 +33,9 @@ cat <<MID
 Each whole period's inventory rise (Eq. 29) and period-mean rise of the ladder's baselines
 (1.2, 1.0 and 0.85 mm in the same silo, tube and drive: docs/figures/ladder.md), a line in
 d/tube through them, set against this run at its own tube/d (not fitted; its error from the
-ladder's pooled pour-to-pour variance, as for a rung of one pour), made by
+ladder's pooled pour-to-pour variance, as for a rung of one pour); the figure draws the line's
+value at tube/d 13.3 with its band against the period, the run as stars, each rung's own
+periods faint beside. Made by
 
     $LADDER
 
