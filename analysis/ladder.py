@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from . import tables
 from .ensemble import per_period, period_gaps, seconds_per_period, steps_per_period, wall_minutes
 from .load import load_run
 
@@ -246,6 +247,9 @@ def extrapolations(table: pd.DataFrame, target: float, block: int, last: int) ->
     return pd.DataFrame(rows)
 
 
+AGAINST_COLUMNS = ["role", "quantity", "tube/d", "pours", "run", "run ±", "line", "line ±", "difference [σ]"]
+
+
 def against_the_line(table: pd.DataFrame, at: pd.DataFrame, last: int) -> pd.DataFrame:
     """Runs at the target (``at``: rows of ``ladder``, not in the fit) against the ladder's line
     at their own tube/d: per role and quantity, the runs' mean ± its standard error from the
@@ -269,7 +273,7 @@ def against_the_line(table: pd.DataFrame, at: pd.DataFrame, last: int) -> pd.Dat
             rows.append({"role": run.role, "quantity": column, "tube/d": run["tube/d"], "pours": run.pours,
                          "run": run[column], "run ±": err, "line": line, "line ±": line_err,
                          "difference [σ]": (run[column] - line) / sigma if sigma > 0 else float("nan")})
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows, columns=AGAINST_COLUMNS)  # none comparable: no rows, the same columns
 
 
 def cell(value, err) -> str:
@@ -280,19 +284,26 @@ def cell(value, err) -> str:
     return f"{value:.3g} ± {err:.2g}" if np.isfinite(err) and err > 0 else f"{value:.3g}"
 
 
+def difference_cell(r) -> str:
+    """One row of ``against_the_line``: its difference in σ, or in the quantity's units where
+    there is no error to compare with."""
+    if np.isfinite(r["difference [σ]"]):
+        return f"{r['difference [σ]']:+.1f} σ"
+    return f"{r['run'] - r['line']:+.3g} (no error to compare with)" if np.isfinite(r["line"]) else "–"
+
+
 def markdown_against(rows: pd.DataFrame) -> str:
     """``against_the_line``'s table as Markdown."""
     lines = ["| role | quantity | tube/d | pours | the run(s) | the ladder's line there | difference |",
              "|---|---|---|---|---|---|---|"]
     for _, r in rows.iterrows():
-        diff = f"{r['difference [σ]']:+.1f} σ" if np.isfinite(r["difference [σ]"]) else (
-            f"{r['run'] - r['line']:+.3g} (no error to compare with)" if np.isfinite(r["line"]) else "–")
         lines.append(f"| {r['role']} | {r['quantity']} | {r['tube/d']:.3g} | {r['pours']} | "
-                     f"{cell(r['run'], r['run ±'])} | {cell(r['line'], r['line ±'])} | {diff} |")
+                     f"{cell(r['run'], r['run ±'])} | {cell(r['line'], r['line ±'])} | {difference_cell(r)} |")
     return "\n".join(lines)
 
 
 PER_PERIOD = re.compile(r"^(inventory rise|rise) (\d+) T \[d\]$")  # a block of one period ('--block 1')
+PER_PERIOD_NAMES = {"inventory rise": "inventory rise", "rise": "period-mean rise"}
 
 
 def by_period(rows: pd.DataFrame) -> pd.DataFrame:
@@ -302,20 +313,14 @@ def by_period(rows: pd.DataFrame) -> pd.DataFrame:
     for _, r in rows.iterrows():
         hit = PER_PERIOD.match(r["quantity"])
         if hit:
-            name = "inventory rise" if hit.group(1) == "inventory rise" else "period-mean rise"
+            name = PER_PERIOD_NAMES[hit.group(1)]
             row = out.setdefault(int(hit.group(2)), {"period": int(hit.group(2))})
-            diff = r["difference [σ]"]
             row.update({f"{name} [d]": cell(r["run"], r["run ±"]),
                         f"{name}: the line [d]": cell(r["line"], r["line ±"]),
-                        f"{name}: difference": f"{diff:+.1f} σ" if np.isfinite(diff) else "–"})
-    return pd.DataFrame([out[k] for k in sorted(out)]).fillna("–")  # a quantity a period lacks
-
-
-def markdown_by_period(table: pd.DataFrame) -> str:
-    """``by_period``'s table as Markdown."""
-    lines = ["| " + " | ".join(table.columns) + " |", "|" + "---|" * len(table.columns)]
-    lines += ["| " + " | ".join(str(v) for v in r) + " |" for r in table.itertuples(index=False)]
-    return "\n".join(lines)
+                        f"{name}: difference": difference_cell(r)})
+    columns = ["period"] + [f"{name}{part}" for name in PER_PERIOD_NAMES.values()
+                            for part in (" [d]", ": the line [d]", ": difference")]
+    return pd.DataFrame([out[k] for k in sorted(out)], columns=columns).fillna("–")  # a quantity a period lacks
 
 
 def markdown(table: pd.DataFrame, extra: pd.DataFrame) -> str:
@@ -418,14 +423,15 @@ def period_figure(table: pd.DataFrame, against: pd.DataFrame, path: Path) -> Non
                 if (hit := PER_PERIOD.match(r["quantity"])) and hit.group(1) == measure]
         if not rows:
             continue
+        rows = sorted(rows, key=lambda kr: kr[0])
         k = np.array([k for k, _ in rows])
         rows = pd.DataFrame([r for _, r in rows])
         for _, rung in table[table.role == "baseline"].sort_values("tube/d").iterrows():
             columns = [f"{measure} {j} T [d]" for j in k]
             ax.plot(k, [rung.get(c, np.nan) for c in columns], "-", lw=0.8, alpha=0.5,
                     label=f"tube/d {rung['tube/d']:.3g} ({rung['pours']} pour{'s' * (rung['pours'] > 1)})")
-        ax.plot(k, rows["line"], "-", color="C3", label=f"the line at tube/d {rows['tube/d'].iloc[0]:.3g}")
-        ax.fill_between(k, rows["line"] - rows["line ±"], rows["line"] + rows["line ±"], color="C3", alpha=0.2)
+        ax.plot(k, rows["line"], "-", color="crimson", label=f"the line at tube/d {rows['tube/d'].iloc[0]:.3g}")
+        ax.fill_between(k, rows["line"] - rows["line ±"], rows["line"] + rows["line ±"], color="crimson", alpha=0.2)
         ax.errorbar(k, rows["run"], yerr=rows["run ±"].fillna(0), fmt="*", ms=9, color="k", capsize=3,
                     label="at the target (not fitted)")
         ax.set_xlabel("period")
@@ -477,11 +483,11 @@ def main(argv=None) -> int:
         for role in at.role:
             periods = by_period(against[against.role == role])
             if len(periods):
-                print(f"\nPeriod by period ({role}):\n\n" + markdown_by_period(periods))
+                print(f"\nPeriod by period ({role}):\n\n" + tables.markdown(periods))
     if args.figure:
         figure(table, args.target, args.figure, args.block, args.last, at)
         print(f"wrote {args.figure}")
-    if args.period_figure and at is not None:
+    if args.period_figure:
         period_figure(table, against, args.period_figure)
         print(f"wrote {args.period_figure}")
     return 0

@@ -225,4 +225,18 @@ def test_one_period_blocks_at_the_target_become_one_row_per_period():
     assert list(table.period) == [1, 2]
     assert table.loc[1, "inventory rise [d]"] == "9 ± 0.5" and table.loc[1, "period-mean rise: difference"] == "-1.1 σ"
     assert table.loc[0, "inventory rise: the line [d]"] == "4 ± 0.5" and table.loc[0, "period-mean rise [d]"] == "–"
-    assert ladder.markdown_by_period(table).splitlines()[2].startswith("| 1 | 5 ± 0.5 | 4 ± 0.5 | +1.4 σ |")
+    assert ladder.tables.markdown(table).splitlines()[2].startswith("| 1 | 5 ± 0.5 | 4 ± 0.5 | +1.4 σ |")
+    swapped = ladder.by_period(rows.iloc[[0, 2]].assign(**{"difference [σ]": np.nan, "run ±": np.nan}))
+    assert list(swapped.columns) == list(table.columns)  # the same columns whichever measure comes first
+    assert swapped.loc[1, "period-mean rise: difference"] == "-4 (no error to compare with)"
+
+
+def test_nothing_comparable_at_the_target_gives_an_empty_comparison():
+    """A run at the target with none of the ladder's quantities (shorter than its blocks): no
+    rows, the same columns, and no one-period table."""
+    table = pd.DataFrame({"role": ["baseline"], "pours": [2], "tube/d": [6.67], "inventory rise 1–10 T [d]": [5.0],
+                          "inventory rise 1–10 T [d] ±": [1.0], "inventory rise 1–10 T [d] n": [2]})
+    at = pd.DataFrame({"role": ["baseline"], "pours": [1], "tube/d": [13.3]})
+    against = ladder.against_the_line(table, at, 5)
+    assert list(against.columns) == ladder.AGAINST_COLUMNS and against.empty
+    assert ladder.by_period(against[against.role == "baseline"]).empty

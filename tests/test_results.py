@@ -71,9 +71,33 @@ def test_the_paper_size_page_is_remade_from_its_digest():
     assert made == committed.split("\n### Figures")[0].strip()
 
 
+def period_by_period(text: str) -> str:
+    """The Markdown table after 'Period by period (baseline):' (the last thing on the paper-size page)."""
+    return "\n".join(line for line in text.split("Period by period (baseline):")[1].strip().splitlines()
+                     if line.startswith("|"))
+
+
+def test_the_paper_size_page_sets_its_periods_against_the_ladder_as_the_digests_give_them(capsys):
+    """The page's period-by-period table is what its own analysis.ladder command prints from
+    the committed digests (the command read from the page, without its figure)."""
+    import shlex
+
+    from analysis import ladder
+
+    text = (ROOT / "docs" / "figures" / "paper_size.md").read_text()
+    command = next(line.split("python -m analysis.ladder ")[1] for line in text.splitlines()
+                   if line.startswith("    python -m analysis.ladder "))
+    args = shlex.split(command)
+    del args[args.index("--period-figure"):args.index("--period-figure") + 2]
+    with pytest.MonkeyPatch.context() as mp:
+        mp.chdir(ROOT)
+        assert ladder.main(args) == 0
+    made = period_by_period(capsys.readouterr().out)
+    assert made.count("\n") >= 2 and made == period_by_period(text)
+
+
 def test_the_results_page_quotes_the_paper_size_runs_periods_as_its_page_gives_them():
     """docs/RESULTS.md's period-by-period table of the paper-size run is the one its page
     (docs/figures/paper_size.md, remade from the digests by make_paper_size_page.sh) prints."""
-    made = (ROOT / "docs" / "figures" / "paper_size.md").read_text().split("Period by period (baseline):")[1]
-    table = "\n".join(line for line in made.strip().splitlines() if line.startswith("|"))
+    table = period_by_period((ROOT / "docs" / "figures" / "paper_size.md").read_text())
     assert table.count("\n") >= 2 and table in (ROOT / "docs" / "RESULTS.md").read_text()
