@@ -306,18 +306,26 @@ PER_PERIOD = re.compile(r"^(inventory rise|rise) (\d+) T \[d\]$")  # a block of 
 PER_PERIOD_NAMES = {"inventory rise": "inventory rise", "rise": "period-mean rise"}
 
 
+def one_period(rows: pd.DataFrame) -> pd.DataFrame:
+    """``against_the_line``'s rows of one-period blocks, each with its ``measure`` (PER_PERIOD's
+    'inventory rise' or 'rise') and ``period``, in the order of the period."""
+    hits = rows["quantity"].map(PER_PERIOD.match)
+    kept = rows[hits.map(bool)].copy()
+    kept["measure"] = [h.group(1) for h in hits if h]
+    kept["period"] = [int(h.group(2)) for h in hits if h]
+    return kept.sort_values("period", kind="stable")
+
+
 def by_period(rows: pd.DataFrame) -> pd.DataFrame:
     """``against_the_line``'s rows of one role and one-period blocks as one row per period:
     the inventory rise and the period-mean rise, each with the line and the difference."""
     out = {}
-    for _, r in rows.iterrows():
-        hit = PER_PERIOD.match(r["quantity"])
-        if hit:
-            name = PER_PERIOD_NAMES[hit.group(1)]
-            row = out.setdefault(int(hit.group(2)), {"period": int(hit.group(2))})
-            row.update({f"{name} [d]": cell(r["run"], r["run ±"]),
-                        f"{name}: the line [d]": cell(r["line"], r["line ±"]),
-                        f"{name}: difference": difference_cell(r)})
+    for _, r in one_period(rows).iterrows():
+        name = PER_PERIOD_NAMES[r["measure"]]
+        row = out.setdefault(r["period"], {"period": r["period"]})
+        row.update({f"{name} [d]": cell(r["run"], r["run ±"]),
+                    f"{name}: the line [d]": cell(r["line"], r["line ±"]),
+                    f"{name}: difference": difference_cell(r)})
     columns = ["period"] + [f"{name}{part}" for name in PER_PERIOD_NAMES.values()
                             for part in (" [d]", ": the line [d]", ": difference")]
     return pd.DataFrame([out[k] for k in sorted(out)], columns=columns).fillna("–")  # a quantity a period lacks
@@ -417,15 +425,13 @@ def period_figure(table: pd.DataFrame, against: pd.DataFrame, path: Path) -> Non
     import matplotlib.pyplot as plt
     from matplotlib.ticker import MaxNLocator
 
+    periods = one_period(against)
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
     for ax, measure in zip(axes, ("inventory rise", "rise")):
-        rows = [(int(hit.group(2)), r) for _, r in against.iterrows()
-                if (hit := PER_PERIOD.match(r["quantity"])) and hit.group(1) == measure]
-        if not rows:
+        rows = periods[periods.measure == measure]
+        if rows.empty:
             continue
-        rows = sorted(rows, key=lambda kr: kr[0])
-        k = np.array([k for k, _ in rows])
-        rows = pd.DataFrame([r for _, r in rows])
+        k = rows["period"].to_numpy()
         for _, rung in table[table.role == "baseline"].sort_values("tube/d").iterrows():
             columns = [f"{measure} {j} T [d]" for j in k]
             ax.plot(k, [rung.get(c, np.nan) for c in columns], "-", lw=0.8, alpha=0.5,
