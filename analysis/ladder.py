@@ -29,8 +29,9 @@ the line's error comes from its residuals alone (none with two rungs), which the
 ``--at-target BASELINES [CONTROLS]``: runs of the system at the target (the paper-size runs),
 left out of the fit, each quantity set against the line at their own tube/d, the difference
 in units of the two errors combined; with ``--periods`` and ``--block 1`` a run of a few
-periods is compared period by period, also as one row per period (``by_period``); drawn as
-black stars, and with ``--period-figure`` against the period (``period_figure``).
+periods is compared period by period, also as one row per period (``by_period``), a control
+with the rungs' controls (AGAINST); drawn as black stars, and with ``--period-figure`` against
+the period (``period_figure``, a row of panels per role).
 """
 
 import argparse
@@ -213,12 +214,16 @@ def ladder(rungs: list[tuple[list, list]], block: int, last: int, periods: int |
 QUANTITIES = {"baseline": ["inventory rise {blk} T [d]", "rise {blk} T [d]", "doubling from [T]"],
               "control": ["last {last} T, inventory [d]", "last {last} T, period mean [d]",
                           "last {last} T, lowest point [d]"]}
+# set against the line at the target: a control there also block by block (a run of a few periods
+# is compared period by period with the rungs' controls before it reaches their last periods)
+AGAINST = {"baseline": QUANTITIES["baseline"], "control": QUANTITIES["control"] + QUANTITIES["baseline"][:2]}
 
 
-def quantity_columns(part: pd.DataFrame, role: str, last: int) -> list[str]:
-    """The columns of ``part`` (one role's rows of ``ladder``) that QUANTITIES names for ``role``."""
+def quantity_columns(part: pd.DataFrame, role: str, last: int, names: dict = QUANTITIES) -> list[str]:
+    """The columns of ``part`` (one role's rows of ``ladder``) that ``names`` (QUANTITIES or
+    AGAINST) names for ``role``."""
     columns = []
-    for name in QUANTITIES[role]:
+    for name in names[role]:
         if "{blk}" in name:
             head, tail = name.split("{blk}")
             columns += [c for c in part.columns if c.startswith(head) and c.endswith(tail) and not c.endswith("±")]
@@ -252,7 +257,7 @@ AGAINST_COLUMNS = ["role", "quantity", "tube/d", "pours", "run", "run ±", "line
 
 def against_the_line(table: pd.DataFrame, at: pd.DataFrame, last: int) -> pd.DataFrame:
     """Runs at the target (``at``: rows of ``ladder``, not in the fit) against the ladder's line
-    at their own tube/d: per role and quantity, the runs' mean ± its standard error from the
+    at their own tube/d: per role and quantity (AGAINST), the runs' mean ± its standard error from the
     pours' variance pooled over the ladder's rungs (``pooled_errors``: a single pour gets one, as
     a rung's does), the line's value ± its error (``extrapolate`` with the pooled errors, as in
     ``extrapolations``), and their difference in units of the two errors combined (NaN where
@@ -260,7 +265,7 @@ def against_the_line(table: pd.DataFrame, at: pd.DataFrame, last: int) -> pd.Dat
     rows = []
     for _, run in at.iterrows():
         part = table[table.role == run.role]
-        for column in quantity_columns(part, run.role, last):
+        for column in quantity_columns(part, run.role, last, AGAINST):
             if column not in run or not np.isfinite(run[column]):
                 continue
             n = part[column + " n"]
@@ -416,7 +421,8 @@ def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int
 
 
 def period_figure(table: pd.DataFrame, against: pd.DataFrame, path: Path) -> None:
-    """The runs at the target against the ladder period by period (``--block 1``): per measure
+    """The runs at the target against the ladder period by period (``--block 1``): per role
+    (a row of panels each: the baseline, the control where one is at the target) and measure
     (the inventory rise, the period-mean rise), the line's value at the target with its band
     and the run(s) with their error against the period, each rung's own periods faint beside."""
     import matplotlib
@@ -426,13 +432,16 @@ def period_figure(table: pd.DataFrame, against: pd.DataFrame, path: Path) -> Non
     from matplotlib.ticker import MaxNLocator
 
     periods = one_period(against)
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
-    for ax, measure in zip(axes, ("inventory rise", "rise")):
-        rows = periods[periods.measure == measure]
+    roles = [role for role in QUANTITIES if (periods.role == role).any()]
+    fig, axes = plt.subplots(len(roles), 2, figsize=(9, 3.6 * len(roles)), squeeze=False)
+    panels = [(ax, role, measure) for role, row in zip(roles, axes)
+              for ax, measure in zip(row, ("inventory rise", "rise"))]
+    for ax, role, measure in panels:
+        rows = periods[(periods.role == role) & (periods.measure == measure)]
         if rows.empty:
             continue
         k = rows["period"].to_numpy()
-        for _, rung in table[table.role == "baseline"].sort_values("tube/d").iterrows():
+        for _, rung in table[table.role == role].sort_values("tube/d").iterrows():
             columns = [f"{measure} {j} T [d]" for j in k]
             ax.plot(k, [rung.get(c, np.nan) for c in columns], "-", lw=0.8, alpha=0.5,
                     label=f"tube/d {rung['tube/d']:.3g} ({rung['pours']} pour{'s' * (rung['pours'] > 1)})")
@@ -443,6 +452,7 @@ def period_figure(table: pd.DataFrame, against: pd.DataFrame, path: Path) -> Non
         ax.set_xlabel("period")
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_ylabel(f"{'period-mean rise' if measure == 'rise' else measure} [d]")
+        ax.set_title(role, fontsize=9)
         ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=130)

@@ -205,6 +205,22 @@ def test_the_command_prints_and_draws_the_runs_at_the_target(analysis_run, capsy
     assert (tmp_path / "ladder.png").stat().st_size > 0 and (tmp_path / "periods.png").stat().st_size > 0
 
 
+def test_a_control_at_the_target_is_set_against_the_rungs_controls_period_by_period(analysis_run, capsys, tmp_path):
+    """--at-target BASELINES CONTROLS: the control's one-period blocks against the line of the
+    rungs' controls (AGAINST), a table of its own and a second row of panels."""
+    run = str(analysis_run)
+    assert ladder.main(["--rung", run, run, "--at-target", run, run, "--block", "1", "--last", "1",
+                        "--period-figure", str(tmp_path / "periods.png")]) == 0
+    out = capsys.readouterr().out
+    assert "| control | inventory rise 1 T [d] |" in out and "| control | last 1 T, inventory [d] |" in out
+    control = out.split("Period by period (control):")[1]
+    assert "Period by period (baseline):" in out.split("Period by period (control):")[0] and "\n| 1 | " in control
+    single = tmp_path / "single.png"
+    assert ladder.main(["--rung", run, run, "--at-target", run, "--block", "1", "--period-figure", str(single)]) == 0
+    from matplotlib.image import imread
+    assert imread(tmp_path / "periods.png").shape[0] > 1.8 * imread(single).shape[0]  # two rows of panels, one
+
+
 def test_the_period_figure_needs_runs_at_the_target_in_one_period_blocks(analysis_run, capsys, tmp_path):
     for extra in ([], ["--at-target", str(analysis_run)]):  # no runs at the target; blocks of ten
         with pytest.raises(SystemExit) as stop:

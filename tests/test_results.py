@@ -72,9 +72,9 @@ def test_the_paper_size_page_is_remade_from_its_digest():
 
 
 def period_by_period(text: str) -> str:
-    """The Markdown table after 'Period by period (baseline):' (the last thing on the paper-size page)."""
-    return "\n".join(line for line in text.split("Period by period (baseline):")[1].strip().splitlines()
-                     if line.startswith("|"))
+    """The Markdown table after 'Period by period (baseline):' (up to the control's, where it has one)."""
+    table = text.split("Period by period (baseline):")[1].split("Period by period (control):")[0]
+    return "\n".join(line for line in table.strip().splitlines() if line.startswith("|"))
 
 
 def test_the_paper_size_page_sets_its_periods_against_the_ladder_as_the_digests_give_them(capsys):

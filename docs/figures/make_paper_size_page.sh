@@ -9,12 +9,23 @@ RUN=${RUN:-results/paper_size_s0}  # the digest (another run directory for a loo
 BASE12=results/W_baseline_s0_70,results/W_baseline_s1
 BASE1=results/L1mm_baseline_s0,results/L1mm_baseline_s1
 BASE085=results/L0p85mm_baseline_s0
+CTRL12=results/W_side_floor_s0,results/W_side_floor_s1
+CTRL1=results/L1mm_side_floor_s0,results/L1mm_side_floor_s1
+CTRL085=results/L0p85mm_side_floor_s0
+CTRL=${CTRL:-results/paper_size_frictionless_s0}  # its side + floor frictionless control, from the same pour
 PERIODS=$(python -c "from analysis.load import load_run; r = load_run('$RUN'); print(int(float(r.series.time[-1]) / r.period + 1e-9))")  # its whole periods
 PAGE="python -m analysis.run_page $RUN --figures docs/figures --prefix paper_size"
 LADDER="python -m analysis.ladder --block 1 --periods $PERIODS --rung $BASE12 --rung $BASE1 --rung $BASE085 --at-target $RUN --period-figure docs/figures/paper_size_vs_ladder.png"
+TITLE="The paper-size run: its first $PERIODS periods"
+if [ -d "$CTRL" ]; then  # the control has run: its own page section, and set against the rungs' controls
+  CONTROL_PERIODS=$(python -c "from analysis.load import load_run; r = load_run('$CTRL'); print(int(float(r.series.time[-1]) / r.period + 1e-9))")
+  CONTROL_PAGE="python -m analysis.run_page $CTRL --figures docs/figures --prefix paper_size_frictionless"
+  LADDER="python -m analysis.ladder --block 1 --periods $PERIODS --rung $BASE12 $CTRL12 --rung $BASE1 $CTRL1 --rung $BASE085 $CTRL085 --at-target $RUN $CTRL --period-figure docs/figures/paper_size_vs_ladder.png"
+  TITLE="$TITLE, its control's first $CONTROL_PERIODS"
+fi
 {
 cat <<HEAD
-# The paper-size run: its first $PERIODS periods
+# $TITLE
 
 The paper's own system (\`registry/deep/paper_size.json\`: 200,000 spheres of 0.6 mm in the
 paper's 28.2 mm silo, the 8 mm tube, tube/d 13.3, A = 12.42 mm, f = 10 Hz, poured at random,
@@ -26,6 +37,20 @@ remade from its digest by \`bash docs/figures/make_paper_size_page.sh\`; made by
 
 HEAD
 eval "$PAGE" | grep -v '^wrote'
+if [ -n "${CONTROL_PAGE:-}" ]; then
+cat <<CONTROL
+
+## Its control: the side wall and floor frictionless
+
+\`registry/deep/paper_size_frictionless_silo.json\`: the same pour (the same packing, from the
+cache) with no friction on the silo's side wall and floor, the tube's kept; one realization,
+paired with the baseline above (results/README.md says where it stands). Made by
+
+    $CONTROL_PAGE
+
+CONTROL
+eval "$CONTROL_PAGE" | grep -v '^wrote' | sed 's/^\(#\+\) /#\1 /'  # its headings one level down
+fi
 cat <<MID
 
 ## Against the ladder, period by period
