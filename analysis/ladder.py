@@ -211,12 +211,13 @@ def ladder(rungs: list[tuple[list, list]], block: int, last: int, periods: int |
     return pd.DataFrame(rows)
 
 
-QUANTITIES = {"baseline": ["inventory rise {blk} T [d]", "rise {blk} T [d]", "doubling from [T]"],
+BLOCKS = ["inventory rise {blk} T [d]", "rise {blk} T [d]"]  # the rise, block by block
+QUANTITIES = {"baseline": BLOCKS + ["doubling from [T]"],
               "control": ["last {last} T, inventory [d]", "last {last} T, period mean [d]",
                           "last {last} T, lowest point [d]"]}
 # set against the line at the target: a control there also block by block (a run of a few periods
 # is compared period by period with the rungs' controls before it reaches their last periods)
-AGAINST = {"baseline": QUANTITIES["baseline"], "control": QUANTITIES["control"] + QUANTITIES["baseline"][:2]}
+AGAINST = {"baseline": QUANTITIES["baseline"], "control": QUANTITIES["control"] + BLOCKS}
 
 
 def quantity_columns(part: pd.DataFrame, role: str, last: int, names: dict = QUANTITIES) -> list[str]:
@@ -261,10 +262,12 @@ def against_the_line(table: pd.DataFrame, at: pd.DataFrame, last: int) -> pd.Dat
     pours' variance pooled over the ladder's rungs (``pooled_errors``: a single pour gets one, as
     a rung's does), the line's value ± its error (``extrapolate`` with the pooled errors, as in
     ``extrapolations``), and their difference in units of the two errors combined (NaN where
-    either is unknown)."""
+    either is unknown); a run whose role no rung has (a control, no rung's control) gives none."""
     rows = []
     for _, run in at.iterrows():
         part = table[table.role == run.role]
+        if part.empty:
+            continue
         for column in quantity_columns(part, run.role, last, AGAINST):
             if column not in run or not np.isfinite(run[column]):
                 continue
@@ -315,7 +318,7 @@ def one_period(rows: pd.DataFrame) -> pd.DataFrame:
     """``against_the_line``'s rows of one-period blocks, each with its ``measure`` (PER_PERIOD's
     'inventory rise' or 'rise') and ``period``, in the order of the period."""
     hits = rows["quantity"].map(PER_PERIOD.match)
-    kept = rows[hits.map(bool)].copy()
+    kept = rows[hits.map(bool).astype(bool)].copy()  # a boolean mask even where there are no rows
     kept["measure"] = [h.group(1) for h in hits if h]
     kept["period"] = [int(h.group(2)) for h in hits if h]
     return kept.sort_values("period", kind="stable")
@@ -433,7 +436,8 @@ def period_figure(table: pd.DataFrame, against: pd.DataFrame, path: Path) -> Non
 
     periods = one_period(against)
     roles = [role for role in QUANTITIES if (periods.role == role).any()]
-    fig, axes = plt.subplots(len(roles), 2, figsize=(9, 3.6 * len(roles)), squeeze=False)
+    fig, axes = plt.subplots(max(len(roles), 1), 2, figsize=(9, 3.6 * max(len(roles), 1)), squeeze=False)
+    colours = {td: f"C{i}" for i, td in enumerate(sorted(table["tube/d"].unique()))}  # a rung's, in every row
     panels = [(ax, role, measure) for role, row in zip(roles, axes)
               for ax, measure in zip(row, ("inventory rise", "rise"))]
     for ax, role, measure in panels:
@@ -443,9 +447,11 @@ def period_figure(table: pd.DataFrame, against: pd.DataFrame, path: Path) -> Non
         k = rows["period"].to_numpy()
         for _, rung in table[table.role == role].sort_values("tube/d").iterrows():
             columns = [f"{measure} {j} T [d]" for j in k]
-            ax.plot(k, [rung.get(c, np.nan) for c in columns], "-", lw=0.8, alpha=0.5,
-                    label=f"tube/d {rung['tube/d']:.3g} ({rung['pours']} pour{'s' * (rung['pours'] > 1)})")
-        ax.plot(k, rows["line"], "-", color="crimson", label=f"the line at tube/d {rows['tube/d'].iloc[0]:.3g}")
+            pours = f"{rung['pours']} pour{'s' * (rung['pours'] > 1)}"
+            ax.plot(k, [rung.get(c, np.nan) for c in columns], "-o", ms=2, lw=0.8, alpha=0.5,
+                    color=colours[rung["tube/d"]], label=f"tube/d {rung['tube/d']:.3g} ({pours})")
+        ax.errorbar(k, rows["line"], yerr=rows["line ±"], fmt="-o", ms=3, color="crimson", alpha=0.6,
+                    label=f"the line at tube/d {rows['tube/d'].iloc[0]:.3g}")  # bars: seen with one period too
         ax.fill_between(k, rows["line"] - rows["line ±"], rows["line"] + rows["line ±"], color="crimson", alpha=0.2)
         ax.errorbar(k, rows["run"], yerr=rows["run ±"].fillna(0), fmt="*", ms=9, color="k", capsize=3,
                     label="at the target (not fitted)")

@@ -205,6 +205,24 @@ def test_the_command_prints_and_draws_the_runs_at_the_target(analysis_run, capsy
     assert (tmp_path / "ladder.png").stat().st_size > 0 and (tmp_path / "periods.png").stat().st_size > 0
 
 
+def test_a_control_at_the_target_is_set_against_the_rungs_controls_not_their_baselines():
+    """AGAINST: a control's one-period block is set against the line through the rungs'
+    controls; a control at the target with no rung's control gives no rows."""
+    tube_d = np.array([6.67, 8.0, 9.4])
+    col = "inventory rise 1 T [d]"
+    rungs = pd.DataFrame({"role": ["baseline"] * 3 + ["control"] * 3, "pours": 2, "tube/d": np.tile(tube_d, 2),
+                          col: np.r_[30.0 - 100 / tube_d, -5.0 - 20 / tube_d], col + " ±": 0.5, col + " n": 2})
+    at = pd.DataFrame({"role": ["baseline", "control"], "pours": 1, "tube/d": 13.3, col: [25.0, -6.0],
+                       col + " ±": np.nan, col + " n": 1})
+    rows = ladder.against_the_line(rungs, at, 5).set_index("role")
+    controls = rungs[rungs.role == "control"]
+    line, line_err = ladder.extrapolate(controls["tube/d"], controls[col], [0.5] * 3, 13.3, 3)
+    assert rows.loc["control", "quantity"] == col and rows.loc["control", "line"] == pytest.approx(line)
+    assert rows.loc["control", "line"] == pytest.approx(-5.0 - 20 / 13.3)  # the controls' own line
+    assert rows.loc["baseline", "line"] == pytest.approx(30.0 - 100 / 13.3)
+    assert ladder.against_the_line(rungs[rungs.role == "baseline"], at, 5).role.tolist() == ["baseline"]
+
+
 def test_a_control_at_the_target_is_set_against_the_rungs_controls_period_by_period(analysis_run, capsys, tmp_path):
     """--at-target BASELINES CONTROLS: the control's one-period blocks against the line of the
     rungs' controls (AGAINST), a table of its own and a second row of panels."""

@@ -66,14 +66,18 @@ def test_the_paper_size_page_is_remade_from_its_digest():
     from analysis.load import load_run
     from analysis.run_page import page
 
+    text = (ROOT / "docs" / "figures" / "paper_size.md").read_text()
     made = page(load_run(ROOT / "results" / "paper_size_s0")).split("### Per period")[1].strip()
-    committed = (ROOT / "docs" / "figures" / "paper_size.md").read_text().split("### Per period")[1]
-    assert made == committed.split("\n### Figures")[0].strip()
+    assert made == text.split("\n### Per period")[1].split("\n### Figures")[0].strip()
+    control = ROOT / "results" / "paper_size_frictionless_s0"
+    if control.exists():  # its section, its headings one level down
+        made = page(load_run(control)).split("### Per period")[1].strip().replace("\n### ", "\n#### ")
+        assert made == text.split("\n#### Per period")[1].split("\n#### Figures")[0].strip()
 
 
-def period_by_period(text: str) -> str:
-    """The Markdown table after 'Period by period (baseline):' (up to the control's, where it has one)."""
-    table = text.split("Period by period (baseline):")[1].split("Period by period (control):")[0]
+def period_by_period(text: str, role: str = "baseline") -> str:
+    """The Markdown table after 'Period by period (ROLE):' (up to the next role's, where there is one)."""
+    table = text.split(f"Period by period ({role}):")[1].split("Period by period (")[0]
     return "\n".join(line for line in table.strip().splitlines() if line.startswith("|"))
 
 
@@ -92,8 +96,10 @@ def test_the_paper_size_page_sets_its_periods_against_the_ladder_as_the_digests_
     with pytest.MonkeyPatch.context() as mp:
         mp.chdir(ROOT)
         assert ladder.main(args) == 0
-    made = period_by_period(capsys.readouterr().out)
-    assert made.count("\n") >= 2 and made == period_by_period(text)
+    out = capsys.readouterr().out
+    for role in ("baseline", "control") if "Period by period (control):" in text else ("baseline",):
+        made = period_by_period(out, role)
+        assert made.count("\n") >= 2 and made == period_by_period(text, role)
 
 
 def test_the_results_page_quotes_the_paper_size_runs_periods_as_its_page_gives_them():

@@ -13,16 +13,28 @@ CTRL12=results/W_side_floor_s0,results/W_side_floor_s1
 CTRL1=results/L1mm_side_floor_s0,results/L1mm_side_floor_s1
 CTRL085=results/L0p85mm_side_floor_s0
 CTRL=${CTRL:-results/paper_size_frictionless_s0}  # its side + floor frictionless control, from the same pour
-PERIODS=$(python -c "from analysis.load import load_run; r = load_run('$RUN'); print(int(float(r.series.time[-1]) / r.period + 1e-9))")  # its whole periods
+whole_periods() {  # a run's (or digest's) whole periods
+  python -c "from analysis.load import load_run; r = load_run('$1'); print(int(float(r.series.time[-1]) / r.period + 1e-9))"
+}
+PERIODS=$(whole_periods "$RUN")
 PAGE="python -m analysis.run_page $RUN --figures docs/figures --prefix paper_size"
-LADDER="python -m analysis.ladder --block 1 --periods $PERIODS --rung $BASE12 --rung $BASE1 --rung $BASE085 --at-target $RUN --period-figure docs/figures/paper_size_vs_ladder.png"
+RUNGS="--rung $BASE12 --rung $BASE1 --rung $BASE085"
+AT="$RUN"
 TITLE="The paper-size run: its first $PERIODS periods"
+CONTROL_PAGE=""
+CONTROL_NOTE=""
 if [ -d "$CTRL" ]; then  # the control has run: its own page section, and set against the rungs' controls
-  CONTROL_PERIODS=$(python -c "from analysis.load import load_run; r = load_run('$CTRL'); print(int(float(r.series.time[-1]) / r.period + 1e-9))")
+  CONTROL_PERIODS=$(whole_periods "$CTRL")
   CONTROL_PAGE="python -m analysis.run_page $CTRL --figures docs/figures --prefix paper_size_frictionless"
-  LADDER="python -m analysis.ladder --block 1 --periods $PERIODS --rung $BASE12 $CTRL12 --rung $BASE1 $CTRL1 --rung $BASE085 $CTRL085 --at-target $RUN $CTRL --period-figure docs/figures/paper_size_vs_ladder.png"
+  RUNGS="--rung $BASE12 $CTRL12 --rung $BASE1 $CTRL1 --rung $BASE085 $CTRL085"
+  AT="$RUN $CTRL"
   TITLE="$TITLE, its control's first $CONTROL_PERIODS"
+  CONTROL_NOTE="
+The control is set against the rungs' controls the same way, over its first
+$(( CONTROL_PERIODS < PERIODS ? CONTROL_PERIODS : PERIODS )) periods (the second table, the figure's second row; each control from its
+baseline's bed)."
 fi
+LADDER="python -m analysis.ladder --block 1 --periods $PERIODS $RUNGS --at-target $AT --period-figure docs/figures/paper_size_vs_ladder.png"
 {
 cat <<HEAD
 # $TITLE
@@ -37,7 +49,7 @@ remade from its digest by \`bash docs/figures/make_paper_size_page.sh\`; made by
 
 HEAD
 eval "$PAGE" | grep -v '^wrote'
-if [ -n "${CONTROL_PAGE:-}" ]; then
+if [ -n "$CONTROL_PAGE" ]; then
 cat <<CONTROL
 
 ## Its control: the side wall and floor frictionless
@@ -49,7 +61,7 @@ paired with the baseline above (results/README.md says where it stands). Made by
     $CONTROL_PAGE
 
 CONTROL
-eval "$CONTROL_PAGE" | grep -v '^wrote' | sed 's/^\(#\+\) /#\1 /'  # its headings one level down
+eval "$CONTROL_PAGE" | grep -v '^wrote' | sed -E 's/^(#+) /#\1 /'  # its headings one level down
 fi
 cat <<MID
 
@@ -60,7 +72,7 @@ Each whole period's inventory rise (Eq. 29) and period-mean rise of the ladder's
 d/tube through them, set against this run at its own tube/d (not fitted; its error from the
 ladder's pooled pour-to-pour variance, as for a rung of one pour); the figure draws the line's
 value at tube/d 13.3 with its band against the period, the run as stars, each rung's own
-periods faint beside. Made by
+periods faint beside.$CONTROL_NOTE Made by
 
     $LADDER
 
