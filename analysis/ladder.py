@@ -370,12 +370,13 @@ PAPER_DOUBLING_ONSET_T = 9.0  # the paper's periodic stage 2–9 T, then doublin
 
 
 def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int,
-           at: pd.DataFrame | None = None) -> None:
+           at: pd.DataFrame | None = None, against: pd.DataFrame | None = None) -> None:
     """One panel per baseline block of the inventory rise, one with the control's three
     measures over its last periods, one with the doubling onset (the paper's 9 T drawn): each
     rung's mean ± its standard error (the onset's detector resolution beside it, thin grey),
     and the line in d/tube with its band (the pooled errors, ``extrapolate``); the runs at the
-    target (``at``, not in the fit) as black stars."""
+    target (``at``, not in the fit) as black stars, their errors those of ``against``
+    (``against_the_line``'s rows for them)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -388,7 +389,7 @@ def figure(table: pd.DataFrame, target: float, path: Path, block: int, last: int
         panels.append(("baseline", ["doubling from [T]"]))
     fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.4), squeeze=False)
     at = table.iloc[:0] if at is None else at
-    compared = against_the_line(table, at, last) if len(at) else pd.DataFrame(columns=["role", "quantity", "run ±"])
+    compared = pd.DataFrame(columns=AGAINST_COLUMNS) if against is None else against
     far = max(table["tube/d"].max(), target, at["tube/d"].max() if len(at) else target)
     grid = np.linspace(min(table["tube/d"].min(), target) * 0.95, far * 1.05, 50)
     for ax, (role, columns) in zip(axes[0], panels):
@@ -498,6 +499,7 @@ def main(argv=None) -> int:
     extra = extrapolations(table, args.target, args.block, args.last)
     print(markdown(table, extra))
     at = ladder(target_runs, args.block, args.last, args.periods) if target_runs else None
+    against = None
     if at is not None:
         print("\nAt the target (not fitted):\n\n" + markdown(at, at.iloc[:0]) + "\n")
         against = against_the_line(table, at, args.last)
@@ -507,7 +509,7 @@ def main(argv=None) -> int:
             if len(periods):
                 print(f"\nPeriod by period ({role}):\n\n" + tables.markdown(periods))
     if args.figure:
-        figure(table, args.target, args.figure, args.block, args.last, at)
+        figure(table, args.target, args.figure, args.block, args.last, at, against)
         print(f"wrote {args.figure}")
     if args.period_figure:
         period_figure(table, against, args.period_figure)
