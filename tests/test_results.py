@@ -102,8 +102,10 @@ def test_the_paper_size_page_sets_its_periods_against_the_ladder_as_the_digests_
         assert made.count("\n") >= 2 and made == period_by_period(text, role)
 
 
-def test_the_results_page_quotes_the_paper_size_runs_periods_as_its_page_gives_them():
-    """docs/RESULTS.md's period-by-period table of the paper-size run is the one its page
-    (docs/figures/paper_size.md, remade from the digests by make_paper_size_page.sh) prints."""
-    table = period_by_period((ROOT / "docs" / "figures" / "paper_size.md").read_text())
+@pytest.mark.parametrize("role", ["baseline", "control"])
+def test_the_results_page_quotes_the_paper_size_runs_periods_as_its_page_gives_them(role):
+    """docs/RESULTS.md's period-by-period tables of the paper-size run and of its control are
+    the ones its page (docs/figures/paper_size.md, remade from the digests by
+    make_paper_size_page.sh) prints."""
+    table = period_by_period((ROOT / "docs" / "figures" / "paper_size.md").read_text(), role)
     assert table.count("\n") >= 2 and table in (ROOT / "docs" / "RESULTS.md").read_text()
