@@ -107,5 +107,7 @@ def test_the_results_page_quotes_the_paper_size_runs_periods_as_its_page_gives_t
     """docs/RESULTS.md's period-by-period tables of the paper-size run and of its control are
     the ones its page (docs/figures/paper_size.md, remade from the digests by
     make_paper_size_page.sh) prints."""
-    table = period_by_period((ROOT / "docs" / "figures" / "paper_size.md").read_text(), role)
+    page = (ROOT / "docs" / "figures" / "paper_size.md").read_text()
+    assert f"Period by period ({role}):" in page, f"the page has no {role} table (make_paper_size_page.sh)"
+    table = period_by_period(page, role)
     assert table.count("\n") >= 2 and table in (ROOT / "docs" / "RESULTS.md").read_text()
