@@ -97,7 +97,7 @@ def test_the_paper_size_page_sets_its_periods_against_the_ladder_as_the_digests_
         mp.chdir(ROOT)
         assert ladder.main(args) == 0
     out = capsys.readouterr().out
-    for role in ("baseline", "control") if "Period by period (control):" in text else ("baseline",):
+    for role in ("baseline", "control"):
         made = period_by_period(out, role)
         assert made.count("\n") >= 2 and made == period_by_period(text, role)
 
