@@ -3,10 +3,11 @@ rises, and whether it is still climbing, from the period means of its inventory 
 (Eq. 29) over the last five whole periods it ran. The criterion was fixed before the runs it
 judges were read, so that a run can fail the paper's "does not rise".
 
-    python -m analysis.verdict results/*
+    python -m analysis.verdict results/* [--figure controls.png]
 
 prints the table of every control among the runs given (baselines are left out), with the
-system's sizes counted in grains (gap to the silo wall, bed top, immersion of the tube).
+system's sizes counted in grains (gap to the silo wall, bed top, immersion of the tube), and
+draws the tube's grains against time for each of them.
 """
 
 import argparse
@@ -100,8 +101,8 @@ def control_row(path: Path) -> dict | None:
 
 
 def table(paths) -> pd.DataFrame:
-    """The verdict on every control among ``paths``, in the order given."""
-    rows = [r for r in (control_row(Path(p)) for p in paths) if r is not None]
+    """The verdict on every control among ``paths``, in the order of their names."""
+    rows = [r for r in (control_row(p) for p in sorted(map(Path, paths), key=lambda p: p.name)) if r is not None]
     return pd.DataFrame(rows)
 
 
@@ -118,9 +119,40 @@ def markdown(t: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+def figure(paths, out: Path) -> None:
+    """The inventory rise [d] of every control among ``paths`` against t/T, one line each
+    (the criterion's windows shaded), into ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .rise import run_rise_measures
+
+    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+    for path in sorted(map(Path, paths), key=lambda p: p.name):
+        run = load_run(path)
+        if not is_control(run.spec):
+            continue
+        rise = run_rise_measures(run)["inventory_rise"] / run.diameter
+        v = judge(inventory_period_means(run))
+        t = rise["time"].values / run.period
+        line, = ax.plot(t, rise.values, lw=0.8, label=f"{path.name} ({run.diameter * 1e3:g} mm): {v.verdict}"
+                        + (", still climbing" if v.still_climbing else ""))
+        ax.axvspan(v.first - 1, v.last, color=line.get_color(), alpha=0.04, lw=0)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.axhline(RISES_ABOVE_D, color="k", lw=0.5, ls=":")
+    ax.set(xlabel="t / T", ylabel="inventory rise [d]",
+           title="every control: grains gained by the tube (Eq. 29), in grain diameters")
+    ax.legend(fontsize=7, ncol=2, loc="upper left")
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", nargs="+", type=Path, help="run directories or digests (baselines are left out)")
+    ap.add_argument("--figure", type=Path, default=None, help="also draw every control's inventory rise into this file")
     args = ap.parse_args(argv)
     try:
         t = table(args.runs)
@@ -131,6 +163,8 @@ def main(argv=None) -> int:
         print("error: none of the runs given is a control", file=sys.stderr)
         return 2
     print(markdown(t))
+    if args.figure is not None:
+        figure(args.runs, args.figure)
     return 0
 
 

@@ -111,3 +111,13 @@ def test_the_results_page_quotes_the_paper_size_runs_periods_as_its_page_gives_t
     assert f"Period by period ({role}):" in page, f"the page has no {role} table (make_paper_size_page.sh)"
     table = period_by_period(page, role)
     assert table.count("\n") >= 2 and table in (ROOT / "docs" / "RESULTS.md").read_text()
+
+
+def test_the_results_page_judges_every_control_as_its_digest_gives():
+    """docs/RESULTS.md's table of every control's verdict (MODEL.md §7) is what
+    analysis.verdict prints from every digest in results/: a control digest added, or a
+    verdict moved, fails here until the page is remade."""
+    from analysis.verdict import markdown, table
+
+    made = markdown(table(p for p in (ROOT / "results").iterdir() if p.is_dir()))
+    assert made.count("\n") >= 3 and made in (ROOT / "docs" / "RESULTS.md").read_text()
