@@ -14,6 +14,8 @@ Subcommands::
              tube.stl, packing.data, in.control, meta.json
     run      --out DIR          nice -n 19 liggghts (one process) in DIR -> dump.xyz, speed.json
     analyse  --out DIR          dump.xyz -> DIR/liggghts_timeseries.csv
+    digest   --out DIR --to D   the analysed run's few kB for results/: liggghts_timeseries.csv,
+                                meta.json (its input files named by file name only), speed.json
     all      write + run + analyse
     checks   --out DIR          (1) Hertz force of single grains on the walls, (2) head-on
                                 impacts at 1 m/s, (3) a few steps of the production input
@@ -353,6 +355,27 @@ def cmd_analyse(args) -> Path:
     return cc.dump_series(Path(args.out), "liggghts_timeseries.csv")  # meta.json's frame: "lab"
 
 
+def cmd_digest(args) -> Path:
+    """Copy what docs/CROSSCHECK.md's tables read from a finished run (the time series, its
+    meta.json, the wall time) into ``--to``; the dump and the inputs stay behind. The machine's
+    paths in meta.json (the state's and the spec's) become file names."""
+    out, to = Path(args.out), Path(args.to)
+    missing = [n for n in ("liggghts_timeseries.csv", "meta.json", "speed.json") if not (out / n).is_file()]
+    if missing:
+        raise SystemExit(f"{out}: not an analysed run (no {', '.join(missing)}); run and analyse it first")
+    if to.exists():
+        raise SystemExit(f"{to}: already there; remove it first")
+    meta = json.loads((out / "meta.json").read_text())
+    meta["source"] = Path(meta["source"]).name
+    meta["spec"]["_source"] = Path(meta["spec"].get("_source", "spec.json")).name
+    to.mkdir(parents=True)
+    (to / "meta.json").write_text(json.dumps(meta, indent=1, default=float) + "\n")
+    for name in ("liggghts_timeseries.csv", "speed.json"):
+        (to / name).write_bytes((out / name).read_bytes())
+    print(f"wrote {to}")
+    return to
+
+
 def cmd_all(args) -> None:
     cmd_write(args)
     cmd_run(args)
@@ -552,7 +575,7 @@ def fill_cache_entry(spec_path: str) -> Path:
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
-    for name in ("write", "run", "analyse", "all", "checks", "drivecheck"):
+    for name in ("write", "run", "analyse", "digest", "all", "checks", "drivecheck"):
         p = sub.add_parser(name)
         p.add_argument("--out", required=True, help="work directory")
         p.add_argument("--spec", default=DEFAULT_SPEC, help="run spec JSON (the deep control)")
@@ -565,11 +588,13 @@ def main(argv=None) -> None:
         p.add_argument("--limit-force", choices=("on", "off"), default="on",
                        help="LIGGGHTS limitForce: on = the normal force is never attractive (our law, README.md)")
         p.add_argument("--steps", type=int, default=200, help="checks: steps of the production input")
+        if name == "digest":
+            p.add_argument("--to", required=True, help="the digest's folder (e.g. results/NAME), new")
     args = ap.parse_args(argv)
     if args.state is None and args.cmd in ("write", "all"):
         args.state = str(fill_cache_entry(args.spec))
-    {"write": cmd_write, "run": cmd_run, "analyse": cmd_analyse, "all": cmd_all, "checks": cmd_checks,
-     "drivecheck": cmd_drivecheck}[args.cmd](args)
+    {"write": cmd_write, "run": cmd_run, "analyse": cmd_analyse, "digest": cmd_digest, "all": cmd_all,
+     "checks": cmd_checks, "drivecheck": cmd_drivecheck}[args.cmd](args)
 
 
 if __name__ == "__main__":

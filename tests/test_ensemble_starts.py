@@ -1,0 +1,61 @@
+"""validation/ensemble_starts.py and validation/ensemble_compare.py: the two-code ensembles of
+docs/CROSSCHECK.md. The starts perturb only the velocities, seeded; the comparison's mean,
+spread and separation are the textbook ones."""
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def module(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "validation" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_starts_perturb_only_the_velocities_seeded(tmp_path):
+    starts = module("ensemble_starts")
+    rng = np.random.default_rng(7)
+    bed = {"x": rng.random((4000, 3)), "v": rng.normal(0, 1e-3, (4000, 3)), "w": rng.random((4000, 3)),
+           "radius": np.full(4000, 5e-4)}
+    np.savez(tmp_path / "bed.npz", **bed)
+    assert starts.main([str(tmp_path / "bed.npz"), "--out", str(tmp_path / "s"), "--starts", "2",
+                        "--speed", "5e-6"]) == 0
+    a, b = (np.load(tmp_path / "s" / f"start_{k}.npz") for k in (0, 1))
+    for k in ("x", "w", "radius"):
+        assert np.array_equal(a[k], bed[k]) and np.array_equal(b[k], bed[k])
+    dv = a["v"] - bed["v"]
+    assert abs(dv.std() / 5e-6 - 1) < 0.05 and abs(dv.mean()) < 5e-7
+    assert not np.array_equal(a["v"], b["v"])
+    again = starts.perturbed(bed, 5e-6, 0)["v"]
+    assert np.array_equal(again, a["v"])  # the start's number is its seed
+    assert json.loads((tmp_path / "s" / "starts.json").read_text())["seeds"] == [0, 1]
+
+
+def test_a_file_without_velocities_is_refused(tmp_path, capsys):
+    starts = module("ensemble_starts")
+    np.savez(tmp_path / "bad.npz", x=np.zeros((3, 3)))
+    assert starts.main([str(tmp_path / "bad.npz"), "--out", str(tmp_path / "s")]) == 2
+    assert "not a taichi_dem state" in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()
+
+
+def test_ensemble_spread_and_separation():
+    pytest.importorskip("xarray")
+    cmp = module("ensemble_compare")
+    a = [[100, 110, 120], [100, 112, 126], [100, 108, 123]]
+    b = [[100, 100, 101], [100, 102, 99], [100, 101, 100]]
+    mean, sd = cmp.ensemble(a)
+    assert np.allclose(mean, [100, 110, 123]) and np.allclose(sd, [0, 2, 3])
+    z = cmp.separation(a, b)
+    assert z[0] == 0  # t = 0: the same bed, no spread
+    assert np.isclose(z[1], (110 - 101) / np.sqrt(4 / 3 + 1 / 3))
+    assert np.isclose(z[2], (123 - 100) / np.sqrt(9 / 3 + 1 / 3))
