@@ -171,7 +171,8 @@ def run_on_small_disk(tmp_path, size_kb: int, name: str):
     disk, after = tmp_path / f"disk-{name}", tmp_path / f"after-{name}"
     disk.mkdir()
     after.mkdir()
-    cmd = [sys.executable, "-m", "taichi_dem.run", str(TINY), "--quiet", "--out", str(disk / "run"), "--set", PERIODS]
+    cmd = [sys.executable, "-m", "taichi_dem.run", str(TINY), "--quiet", "--out", str(disk / "run"), "--set", PERIODS,
+           "--no-preflight"]  # the disk filling as the run goes (the preflight would refuse it: test_preflight.py)
     script = (f"mount -t tmpfs -o size={size_kb}k tmpfs {disk} && {{ {' '.join(cmd)}; rc=$?; "
               f"cp -a {disk / 'run'} {after}; exit $rc; }}")
     res = subprocess.run(["unshare", "-m", "sh", "-c", script], capture_output=True, text=True, cwd=ROOT,

@@ -73,26 +73,126 @@ def memory_bytes(spec, slots: int) -> int:
     return spec.particles.count * (per_particle + slots * (4 + width * 8))
 
 
+BASE_BYTES = 300_000_000  # a run's process before its fields: Python, Taichi, LLVM, NetCDF (tiny run: 255 MB RSS)
+
+
+def contact_slots(spec, arch: str) -> int:
+    """Contact slots per particle of the run's engines: numerics.contact_capacity, else the
+    engine's default for ``arch`` (slots_per_particle)."""
+    return spec.numerics.contact_capacity or slots_per_particle(arch)
+
+
+def engine_bytes(spec, n: int, arch: str) -> int:
+    """Bytes of the Taichi fields of one engine of ``n`` particles of ``spec``'s system on
+    ``arch`` (what Engine.field_bytes counts once it is built, counted from the spec): the
+    particle record (the dynamic fields in float32 when numerics.precision is mixed) and its
+    memory order (2 int32), the neighbour list (4 int32 and the rebuild reference, 3
+    float64, per particle; per slot the partner and the history, twice: the list and the
+    one before the rebuild), the wall history, and the cell grid (2 int32 per cell)."""
+    from ..engine.state import PARTICLE_FIELDS
+    from ..experiment.system import checkpoint_layout, domain
+    from ..model.geometry import Geometry
+
+    real = 4 if spec.numerics.precision == "mixed" else 8
+    layout = checkpoint_layout(spec)["contacts"]
+    width, walls = layout["width"], max(1, layout["wall_slots"])
+    record = sum(f.width * (real if f.dynamic else 8) for f in PARTICLE_FIELDS) + 2 * 4
+    slots = contact_slots(spec, arch)
+    per_particle = record + 4 * 4 + 3 * 8 + 2 * slots * (4 + width * real) + walls * width * real
+    d = spec.particles.diameter
+    box = domain(Geometry.of(spec), d)
+    cell = (1.0 + spec.numerics.skin_fraction) * d  # the neighbour list's: 2 r + skin
+    cells = math.prod(max(1, math.floor((hi - lo) / cell) if wraps else math.ceil((hi - lo) / cell))
+                      for lo, hi, wraps in zip(box.lo, box.hi, box.periodic))
+    return n * per_particle + 2 * 4 * cells
+
+
+@dataclass(frozen=True)
+class Peak:
+    """The largest memory a run holds at once: ``host`` bytes (the process), ``device``
+    bytes (the GPU's, None on the CPU), and what they are made of."""
+
+    host: int
+    device: int | None
+    how: str
+
+
+def peak_memory(spec, arch: str, poured: bool) -> Peak:
+    """The run's peak memory. Taichi keeps every engine's fields until the process ends, so
+    a start that pours (``poured``: no cached packing; filling.py) holds the run's engine
+    for N particles, the pour's for N (1 + filling.extra_fraction) beside it and, when the
+    bed is levelled, the levelled bed's for N; method state builds one for N beside the
+    run's; a cached packing, a resume or an extension only the run's. On the host besides:
+    the state read out of the engines (as a checkpoint holds it, memory_bytes), twice for N
+    (the state read for the samples and the one being saved or restored) and, after a pour,
+    once more for the poured grains, and BASE_BYTES. On a GPU the fields are the device's
+    and the rest the host's. A file packing (method file) is counted as N grains poured."""
+    n = spec.particles.count
+    fill = spec.filling
+    engines = [("the run's", n)]
+    if poured and fill.method == "state":
+        engines.append(("the state's bed", n))
+    elif poured:
+        n_pour = int(math.ceil(n * (1.0 + fill.extra_fraction))) if fill.level and fill.method != "file" else n
+        engines.append(("the pour's", n_pour))
+        if n_pour > n:
+            engines.append(("the levelled bed's", n))
+    fields = sum(engine_bytes(spec, k, arch) for _, k in engines)
+    state = memory_bytes(spec, contact_slots(spec, arch)) / n
+    copies = 2 * n + (engines[1][1] if len(engines) > 1 and fill.method != "state" else 0)
+    host_arrays = int(state * copies)
+    gpu = arch != "cpu"
+    host = BASE_BYTES + host_arrays + (0 if gpu else fields)
+    what = " + ".join(f"{name} {k:,}" for name, k in engines)
+    how = (f"Taichi fields {size(fields)} ({what} particles{', on the device' if gpu else ''}), "
+           f"{size(host_arrays)} of state copies on the host, {size(BASE_BYTES)} for the process")
+    return Peak(host, fields if gpu else None, how)
+
+
+def _file_bytes(spec, file: str, n: int) -> int:
+    """Bytes of the uncompressed output ``file`` holding ``n`` records (each variable at
+    least one HDF5 chunk, plus the file's metadata)."""
+    out = spec.output
+    sizes = {"tracer": out.tracers * len(out.tracer_periods), "particle": spec.particles.count, "r2": 16}
+    total = 0
+    for var in of_file(file):
+        fixed = math.prod(sizes.get(dim, 1) for dim in var.dims[1:] if var.dims)
+        rows = n if var.dims and var.dims[0] in ("time", "period", "snapshot") else 1
+        width = fixed if rows > 1 else math.prod(sizes.get(dim, 1) for dim in var.dims)
+        total += max(rows * width * _DTYPE_BYTES[var.dtype], _CHUNK_MIN)
+    return total + _HEADER
+
+
+def _records(spec, sched, k: int) -> dict[str, int]:
+    """Records of each uncompressed output file once sample ``k`` is written (run.Schedule
+    ``sched``): a time series and tracer row per sample from 0, a profile per whole period,
+    a snapshot every ``snapshot_every`` samples from 0."""
+    return {"timeseries": k + 1, "tracers": k + 1, "profiles": k // sched.samples_per_period,
+            "snapshots": k // sched.snapshot_every + 1}
+
+
+def output_bytes_after(spec, k: int, sched=None) -> int:
+    """Bytes the uncompressed output files gain after sample ``k`` to the end of the run
+    (disk_bytes' table, the records still to come; ``sched``: the run's Schedule, made from
+    the spec if not given); the compressed files and the checkpoints (rewritten, not grown)
+    are not in it."""
+    from .run import Schedule
+
+    sched = sched or Schedule(spec, derive(spec).dt)
+    now, end = _records(spec, sched, k), _records(spec, sched, sched.total)
+    return sum(max(0, _file_bytes(spec, f, end[f]) - _file_bytes(spec, f, now[f])) for f in end)
+
+
 def disk_bytes(spec, plan: Plan, slots: int) -> dict[str, int | None]:
     """Bytes of each output file at the end of the run, from the variable table (uncompressed
     records, each variable at least one HDF5 chunk, plus the file's metadata); None for a
     compressed file whose size depends on the flow. The checkpoint is
     kept twice (the current one and the previous)."""
-    out = spec.output
     records = {"timeseries": plan.samples + 1, "tracers": plan.samples + 1,
                "profiles": int(spec.vibration.periods), "snapshots": plan.snapshots}
-    sizes = {"tracer": out.tracers * len(out.tracer_periods), "particle": spec.particles.count, "r2": 16}
-    result: dict[str, int | None] = {}
-    for file, n in records.items():
-        total = 0
-        for var in of_file(file):
-            fixed = math.prod(sizes.get(dim, 1) for dim in var.dims[1:] if var.dims)
-            rows = n if var.dims and var.dims[0] in ("time", "period", "snapshot") else 1
-            width = fixed if rows > 1 else math.prod(sizes.get(dim, 1) for dim in var.dims)
-            total += max(rows * width * _DTYPE_BYTES[var.dtype], _CHUNK_MIN)
-        result[f"{file}.nc"] = total + _HEADER
+    result: dict[str, int | None] = {f"{file}.nc": _file_bytes(spec, file, n) for file, n in records.items()}
     for file, field in OPTIONAL.items():
-        if getattr(out, field):
+        if getattr(spec.output, field):
             result[f"{file}.nc"] = None
     result["checkpoint.npz (x 2)"] = 2 * memory_bytes(spec, slots)
     return result
@@ -210,7 +310,7 @@ def duration(seconds: float | None) -> str:
 def size(n: int | None) -> str:
     if n is None:
         return "compressed (depends on the flow)"
-    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
         if n >= scale:
             return f"{n / scale:.3g} {unit}"
     return f"{n} B"

@@ -5,14 +5,20 @@ the tube for ``vibration.periods`` periods, write NetCDF outputs and checkpoints
 One process writes a run directory at a time (taichi_dem/recording/lock.py); SIGTERM and SIGINT
 finish the current sample, write a checkpoint and leave the status ``interrupted``.
 
+Before it locks, allocates, pours or writes anything, the run compares its estimated peak
+memory and disk with what the machine has (preflight.py) and refuses one that does not fit
+(exit 2, one message); ``--no-preflight`` overrides it.
+
 Exit codes: 0 complete, 1 the run failed or was interrupted (status.json says why; outputs
-are kept), 2 bad input or a run directory it will not touch or cannot continue.
+are kept), 2 bad input, a run directory it will not touch or cannot continue, or a run this
+machine cannot hold.
 """
 
 import contextlib
 import errno
 import json
 import math
+import re
 import shutil
 import sys
 import time
@@ -46,7 +52,9 @@ def parse(argv):
                         "sample is finished and checkpointed; status.json says why, the outputs are kept)"),
                     (2, "bad input: the spec, a --set override, or the run directory: held by another "
                         "process (named), not a run, a complete run, or with no usable checkpoint or a "
-                        "damaged output to continue from (named; the run's outputs are left as they were)")])
+                        "damaged output to continue from (named; the run's outputs are left as they were); "
+                        "or a run this machine cannot hold (the preflight: its estimated peak memory or disk "
+                        "against what the machine has, both named; nothing written)")])
     add_spec_arguments(p)
     p.add_argument("--out", type=Path, help="run directory (default runs/<spec name>)")
     p.add_argument("--arch", choices=("cpu", "cuda", "vulkan", "gpu", "auto"),
@@ -65,6 +73,10 @@ def parse(argv):
                         "machine (about a minute more for compiling), record the rate in the cache's rates.json "
                         "(the only file of taichi_dem's written; Taichi caches its compiled kernels) and estimate "
                         "from it")
+    p.add_argument("--no-preflight", action="store_true",
+                   help="start the run even if its estimated peak memory or disk (as --dry-run prints them) "
+                        "exceeds what this machine has, and leave out the check at each checkpoint that the "
+                        "disk holds what the rest of the run will write")
     p.add_argument("--cache", type=Path, help="filling cache (default $TAICHI_DEM_CACHE or ~/.cache/taichi_dem)")
     p.add_argument("--threads", type=int, help="CPU threads (default: numerics.cpu_threads, else all cores)")
     p.add_argument("-q", "--quiet", action="store_true",
@@ -227,18 +239,24 @@ def main(argv=None) -> int:
         arch, threads = args.arch or spec.numerics.arch, args.threads or spec.numerics.cpu_threads
         arch = measure_here(spec, arch, threads, cache_of(args)) if args.measure else resolved(arch)
         print(report(spec, arch, threads, cache_of(args))[0])
+        from . import preflight
+
+        want = preflight.need(spec, arch, args.out or Path("runs") / spec.name, cache_of(args))
+        print("\n".join(preflight.summary(want, preflight.have(arch, want))))
         return 0
     from ..engine import backend
     from .interrupt import Interrupted, Signals
 
     try:
-        backend.choose(args.arch or spec.numerics.arch)
+        arch = backend.choose(args.arch or spec.numerics.arch)[0]
     except backend.BackendError as err:
         fail(str(err))
     run_dir = args.out or Path("runs") / spec.name
     extend = args.extend is not None
     if extend and (args.resume or args.force):
         fail("--extend: not with --resume or --force")
+    if not args.no_preflight:
+        check_fits(spec, arch, run_dir, args)
     with Signals() as signals:
         lock = None
         try:
@@ -260,14 +278,16 @@ def main(argv=None) -> int:
 
 
 def run(spec, out=None, *, overrides=(), resume: bool = False, extend: float | None = None, force: bool = False,
-        cache=None, arch: str | None = None, threads: int | None = None, quiet: bool = True) -> int:
+        cache=None, arch: str | None = None, threads: int | None = None, quiet: bool = True,
+        preflight: bool = True) -> int:
     """The run command as a function (``from taichi_dem import run``): ``run(SPEC, OUT,
     overrides=["vibration.periods=1"])`` does what ``python -m taichi_dem.run SPEC --out OUT
-    --set vibration.periods=1 -q`` does and returns its exit code (2 for bad input)."""
+    --set vibration.periods=1 -q`` does and returns its exit code (2 for bad input);
+    ``preflight=False`` is ``--no-preflight``."""
     argv = [str(spec)] + (["--out", str(out)] if out is not None else [])
     for text in overrides:
         argv += ["--set", text]
-    argv += ["--resume"] * resume + ["--force"] * force + ["-q"] * quiet
+    argv += ["--resume"] * resume + ["--force"] * force + ["-q"] * quiet + ["--no-preflight"] * (not preflight)
     for flag, value in (("--extend", extend), ("--cache", cache), ("--arch", arch), ("--threads", threads)):
         if value is not None:
             argv += [flag, str(value)]
@@ -275,6 +295,28 @@ def run(spec, out=None, *, overrides=(), resume: bool = False, extend: float | N
         return main(argv)
     except SystemExit as err:  # the command line's clean errors
         return err.code if isinstance(err.code, int) else 1
+
+
+def check_fits(spec, arch: str, run_dir: Path, args) -> None:
+    """The preflight (preflight.py), before anything is locked, allocated, poured or
+    written: exit 2 with one message if the run's estimated peak memory or disk exceeds
+    what this machine has. A resume or an extension counts the run's engine only and what
+    its files still lack; a --force start counts the files it deletes as free."""
+    from ..recording.rundir import CHECKPOINT, PREVIOUS, STATUS
+    from . import preflight
+
+    continued = (args.resume or args.extend is not None) and any((run_dir / f).exists() for f in (CHECKPOINT, PREVIOUS))
+    if args.extend is not None:
+        spec = spec.model_copy(update={"vibration": spec.vibration.model_copy(update={"periods": args.extend})})
+    frees = sum(preflight.files_in(run_dir).values()) if args.force and (run_dir / STATUS).exists() else 0
+    try:
+        want = preflight.need(spec, arch, run_dir, cache_of(args), continued)
+        problems = preflight.shortfalls(want, preflight.have(arch, want, frees))
+    except OSError as err:  # a figure that cannot be read: say so, do not refuse
+        print(f"warning: preflight: could not compare the run's needs with this machine ({err})", file=sys.stderr)
+        return
+    if problems:
+        fail(preflight.refusal(problems))
 
 
 def cache_of(args) -> Path:
@@ -408,11 +450,39 @@ def _disk_full(err: BaseException, run_dir: Path) -> bool:
         return False
 
 
+_OUT_OF_MEMORY = re.compile(r"out of (device |host |cuda )?memory|alloc|cannot allocate|insufficient memory", re.I)
+
+
+def _out_of_memory(err: BaseException) -> bool:
+    """The error came of memory that could not be had: a MemoryError, or a RuntimeError
+    (Taichi's, when it cannot allocate a field) that says so, in its chain."""
+    seen = err
+    while seen is not None:
+        if isinstance(seen, MemoryError) or (isinstance(seen, RuntimeError) and _OUT_OF_MEMORY.search(str(seen))):
+            return True
+        seen = seen.__cause__ or seen.__context__
+    return False
+
+
+def _keep_traceback(err: BaseException, run_dir: Path) -> str:
+    """``err``'s traceback written to RUN_DIR/traceback.txt; the words that say where."""
+    import traceback
+
+    path = run_dir / "traceback.txt"
+    try:
+        path.write_text("".join(traceback.format_exception(err)))
+        return f"traceback in {path}"
+    except OSError as why:
+        return f"no traceback: {path} could not be written ({why.strerror or why})"
+
+
 def _failure(err: BaseException, run_dir: Path, device: str, spec, log) -> int:
     """The error policy: one message (stderr and run.log), status.json says why, the outputs
     are kept; exit code 2 for a damaged file the run cannot continue from, else 1 (a
-    non-Exception other than an interrupt is re-raised). Nothing here raises for a file it
-    cannot write (a full disk): that file is left as it was."""
+    non-Exception other than an interrupt is re-raised). Only a failure that --resume can
+    mend (a signal, a full disk, an unexpected error) suggests it; memory that could not be
+    allocated or a spec that cannot run say what to change instead. Nothing here raises for
+    a file it cannot write (a full disk): that file is left as it was."""
     from ..engine.neighbors import ContactOverflowError, DomainError
     from ..experiment.filling import FillError
     from ..model.geometry import Geometry
@@ -439,16 +509,16 @@ def _failure(err: BaseException, run_dir: Path, device: str, spec, log) -> int:
         reason = (f"no space left on the device of {run_dir} ({type(err).__name__}: {err}); free some space, "
                   f"then continue with --resume (from the last checkpoint; the output file being written when "
                   f"the disk filled may be damaged)")
+    elif isinstance(err, Exception) and _out_of_memory(err):  # --resume would allocate the same
+        reason = (f"out of memory: {type(err).__name__}: {err} ({_keep_traceback(err, run_dir)}); resuming would "
+                  f"need the same memory: lower particles.count or run it on a machine with more memory "
+                  f"(--dry-run prints the run's peak memory and what this machine has), then start it again "
+                  f"with --force")
+    elif isinstance(err, (SpecError, ValueError)):  # the spec as it is cannot run: --resume would meet it again
+        reason = (f"{type(err).__name__}: {err} ({_keep_traceback(err, run_dir)}); the spec cannot run as it is: "
+                  f"change it, then start the run again with --force")
     elif isinstance(err, Exception):  # anything else: keep the outputs, say why, keep the traceback
-        import traceback
-
-        path = run_dir / "traceback.txt"
-        try:
-            path.write_text("".join(traceback.format_exception(err)))
-            kept = f"traceback in {path}"
-        except OSError as why:
-            kept = f"no traceback: {path} could not be written ({why.strerror or why})"
-        reason = f"{type(err).__name__}: {err} ({kept}; continue with --resume)"
+        reason = f"{type(err).__name__}: {err} ({_keep_traceback(err, run_dir)}; continue with --resume)"
     else:
         raise err
     with contextlib.suppress(OSError):
@@ -632,7 +702,9 @@ class VibratedRun:
     def check_stop(self, k: int) -> None:
         """After sample ``k``: stop (``stop``) for a SIGTERM or SIGINT asked for, or for a
         disk with less free space than twice a checkpoint and 1 MiB: enough for one more
-        sample and a checkpoint, so that no output is left half-written."""
+        sample and a checkpoint, so that no output is left half-written; and after a
+        checkpoint written here (unless --no-preflight), for a disk with less free space than
+        that reserve and what the rest of the run will write (``rest_bytes``)."""
         from .interrupt import Interrupted
 
         k_text = f" after sample {k} (period {k / self.sched.samples_per_period:g})"
@@ -643,6 +715,28 @@ class VibratedRun:
             self.stop(k, DiskFull(f"the disk of {self.run_dir} is nearly full: {free / 1e6:.1f} MB free, less than "
                                   f"the {reserve / 1e6:.1f} MB a run keeps in reserve (twice a checkpoint and 1 MiB) "
                                   f"so that no output is left half-written; stopped{k_text} with a checkpoint"))
+        if k == self.k_ckpt and k > self.k0 and not getattr(self.args, "no_preflight", False):
+            rest = self.rest_bytes(k)
+            if free < reserve + rest:
+                self.stop(k, DiskFull(f"the disk of {self.run_dir} has {free / 1e6:.1f} MB free, less than the rest "
+                                      f"of the run will write ({rest / 1e6:.1f} MB of outputs after sample {k}, "
+                                      f"estimated) and the {reserve / 1e6:.1f} MB a run keeps in reserve; "
+                                      f"stopped{k_text} with a checkpoint (--no-preflight goes on until the disk "
+                                      f"is nearly full)"))
+
+    def rest_bytes(self, k: int) -> int:
+        """What the outputs will gain after sample ``k``: the uncompressed files by the
+        variable table (cost.output_bytes_after), each compressed one at the rate it has
+        grown so far."""
+        from ..recording.variables import COMPRESSED
+        from .cost import output_bytes_after
+
+        rest = output_bytes_after(self.spec, k, self.sched)
+        for name in COMPRESSED:
+            path = self.run_dir / f"{name}.nc"
+            with contextlib.suppress(OSError):
+                rest += int(path.stat().st_size * (self.sched.total - k) / k)
+        return rest
 
     def stop(self, k: int, err: BaseException) -> None:
         """A checkpoint at sample ``k`` (unless it has one, or is the start), then ``err``."""

@@ -1,6 +1,7 @@
 """What compute devices this machine has, asked of the drivers themselves (ctypes; no Taichi).
 
-``cuda_devices()``: the names of the CUDA devices (libcuda's driver API). ``vulkan_devices()``:
+``cuda_devices()``: the names of the CUDA devices (libcuda's driver API); ``cuda_memory()``:
+the first one's memory in bytes. ``vulkan_devices()``:
 (name, kind) of every Vulkan physical device (libvulkan's loader), kind one of "discrete",
 "integrated", "virtual", "cpu" (a software driver such as Mesa's llvmpipe/lavapipe) or
 "other". A missing library or a failing call means no such device. These feed the
@@ -41,6 +42,22 @@ def cuda_devices() -> tuple[str, ...]:
         if lib.cuDeviceGet(ctypes.byref(dev), k) == 0 and lib.cuDeviceGetName(buf, 256, dev) == 0:
             names.append(buf.value.decode(errors="replace"))
     return tuple(names)
+
+
+@functools.cache
+def cuda_memory() -> int | None:
+    """Bytes of memory of the first CUDA device (cuDeviceTotalMem: no context is made), None
+    where there is none or the driver does not say."""
+    lib = _load("cuda", "libcuda.so.1")
+    if lib is None or lib.cuInit(0) != 0:
+        return None
+    dev, total = ctypes.c_int(0), ctypes.c_size_t(0)
+    try:
+        if lib.cuDeviceGet(ctypes.byref(dev), 0) != 0 or lib.cuDeviceTotalMem_v2(ctypes.byref(total), dev) != 0:
+            return None
+    except AttributeError:  # a driver without the call
+        return None
+    return total.value or None
 
 
 class _InstanceInfo(ctypes.Structure):  # VkInstanceCreateInfo
