@@ -579,11 +579,15 @@ class VibratedRun:
         observables and choose the first tracers."""
         from ..experiment.filling import fill
         from ..experiment.system import set_vibration
-        from .cost import packing_cached
+        from ..recording.rundir import write_status
 
-        poured, t0 = not packing_cached(self.spec, cache), time.perf_counter()
-        start = fill(self.spec, cache, progress=self.log, warn=self.log.warn)
-        self.pour_seconds = time.perf_counter() - t0 if poured else None
+        def waiting(holder: str) -> None:  # another run on this cache pours the same bed
+            write_status(self.run_dir, "running", device=self.device, phase="filling",
+                         waiting_for=f"{holder}, pouring the same bed into the filling cache")
+
+        made, t0 = {}, time.perf_counter()
+        start = fill(self.spec, cache, progress=self.log, warn=self.log.warn, waiting=waiting, made=made)
+        self.pour_seconds = time.perf_counter() - t0 - made["waited_s"] if made["poured"] else None
         self.bed = {k: float(v) for k, v in start.items() if k.startswith("bed_")}
         start = {**start, "steps": np.int64(0), "last_rebuild": np.int64(0)}
         self.ckpt_bytes = sum(np.asarray(v).nbytes for v in start.values())

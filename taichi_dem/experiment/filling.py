@@ -25,19 +25,30 @@
 
 The settled state (contact history included) is cached as an .npz keyed by a hash of the
 spec fields that determine it (and of the packing file's bytes), written atomically with a
-checksum (taichi_dem/recording/atomic.py). An entry that cannot be read or fails its checksum is moved
+checksum (taichi_dem/recording/atomic.py: a temporary file, fsynced, renamed over the entry, so
+a reader finds the whole entry or none). An entry that cannot be read or fails its checksum is moved
 aside (``*.damaged``) and the bed is poured again; a cache that cannot be written costs the
-cache, not the run. ``controls.frictionless_silo``
+cache, not the run. Runs that share a cache (a sweep's baseline and control) pour one key
+once: the pourer holds ``fill-KEY.lock`` beside the entry (an OS ``flock``, which the system
+releases when the process ends, however it ends; the file records its PID, host and start,
+recording/lock.py) and every other process asking for the key waits for the entry, saying
+so, then reads it: the same bytes, so the runs start from bitwise the same bed. If the
+pourer dies, its lock dies with it: the waiter takes it over, says whose it was, and pours
+the bed itself (or fails as the pourer did, with the same message). A cache where no lock
+can be taken (a read-only or lock-less file system) is used without one, with a warning.
+``controls.frictionless_silo``
 is not among them: the control changes the walls only when the vibration starts, so the
 baseline and control (a) start from the same packing; with ``controls.frictionless_fill`` the
 control pours its own bed against frictionless walls, and the key holds it.
 """
 
+import contextlib
 import hashlib
 import json
 import math
 import os
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -282,11 +293,72 @@ def write_cache(path: Path, state: dict, warn) -> bool:
     return True
 
 
-def fill(spec, cache_dir: Path | None = None, progress=None, warn=_stderr) -> dict:
+WAIT_POLL_S = 0.5  # how often a waiting process tries the pourer's lock
+WAIT_REPORT_S = 30.0  # how often it says it is still waiting
+
+
+def lock_path(entry: Path) -> Path:
+    """The lock a pourer of the cache entry ``entry`` (fill-KEY.npz) holds: fill-KEY.lock."""
+    return entry.with_suffix(".lock")
+
+
+@contextlib.contextmanager
+def pour_lock(entry: Path, progress=None, warn=_stderr, waiting=None):
+    """Hold the lock of the cache entry ``entry`` while the body pours it; while another
+    live process holds it, wait (``progress`` hears that it waits, for whom, and every
+    WAIT_REPORT_S that it still does; ``waiting(holder text)`` is called once when the wait
+    begins). Yields the record of a holder that died holding it (killed or crashed: its lock
+    died with it), else None. A lock that cannot be taken for an OS error yields None after
+    a warning: the pour goes on without it."""
+    from ..recording.lock import DirLock, Locked, describe
+
+    lock = DirLock(entry.parent, lock_path(entry).name)
+    t0 = last = None
+    held = False
+    try:
+        while not held:
+            try:
+                stale, held = lock.acquire(), True
+            except Locked as err:
+                now = time.monotonic()
+                if t0 is None:
+                    t0 = last = now
+                    text = describe(err.holder)
+                    if waiting:
+                        waiting(text)
+                    if progress:
+                        progress(f"filling: waiting for {text}, which is pouring this bed into {entry} "
+                                 f"(its lock {lock.path}); this run starts from that packing when it is written")
+                elif now - last >= WAIT_REPORT_S:
+                    last = now
+                    if progress:
+                        progress(f"filling: still waiting for {describe(err.holder)} to write {entry} "
+                                 f"({(now - t0) / 60:.1f} min)", True)
+                time.sleep(WAIT_POLL_S)
+    except OSError as err:
+        warn(f"cannot take the filling cache's lock {lock.path} ({err.strerror or err}); pouring without it "
+             f"(a run beside this one on the same cache may pour the same bed)")
+    if not held:
+        yield None
+        return
+    try:
+        if t0 is not None and progress:
+            progress(f"filling: waited {time.monotonic() - t0:.0f} s for {entry}")
+        yield stale
+    finally:
+        lock.release()
+
+
+def fill(spec, cache_dir: Path | None = None, progress=None, warn=_stderr, waiting=None, made=None) -> dict:
     """The settled, levelled initial state of ``spec`` (an Engine.get_state dict, plus the
     bed's measures as 0-d ``bed_*`` arrays). ``warn(text)`` hears of a damaged or unwritable
-    cache."""
+    cache, or of the lock of a pourer that died; ``waiting(holder)`` that this process waits
+    for another that pours the same key (pour_lock). ``made``, a dict if given, gets
+    ``poured`` (whether this process poured) and ``waited_s`` (seconds it waited for
+    another's pour)."""
     cache_dir = Path(cache_dir or default_cache_dir())
+    made = {} if made is None else made
+    made.update(poured=False, waited_s=0.0)
     try:
         key = cache_key(spec)
     except OSError as err:
@@ -299,6 +371,29 @@ def fill(spec, cache_dir: Path | None = None, progress=None, warn=_stderr) -> di
         if progress:
             progress(f"filling: the cached packing {path}")
         return cached
+    try:
+        cache_dir.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        pass  # pour_lock warns and the pour goes on without the lock
+    t0 = time.perf_counter()
+    with pour_lock(path, progress, warn, waiting) as stale:
+        made["waited_s"] = time.perf_counter() - t0
+        cached = read_cache(path, warn)  # written while this process waited
+        if cached is not None:
+            if progress:
+                progress(f"filling: the cached packing {path}, written while this run waited")
+            return cached
+        if stale:
+            from ..recording.lock import describe
+
+            warn(f"the process that was pouring this bed, {describe(stale)}, is gone (killed or crashed) and "
+                 f"left no packing; pouring it here")
+        made["poured"] = True
+        return pour(spec, path, progress, warn)
+
+
+def pour(spec, path: Path, progress=None, warn=_stderr) -> dict:
+    """Pour, level and settle the bed of ``spec`` (module docstring) and cache it at ``path``."""
     consts = derive(spec)
     geo = Geometry.of(spec)
     n = spec.particles.count
