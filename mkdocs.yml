@@ -1,4 +1,5 @@
-# The documentation site: `mkdocs build --strict` (output in site/). The pages of docs/ as they
+# The documentation site: `mkdocs build --strict` (output in site/), arranged for learning: a
+# tutorial, how-to guides, reference and explanation (nav, below). The pages of docs/ as they
 # are; the README (home page), the changelog, the validation READMEs, the spec reference, the
 # registry and the API reference are added at build time by docs/gen_reference.py.
 site_name: taichi_dem
@@ -53,23 +54,38 @@ validation:
 
 nav:
   - Home: index.md
-  - The model: MODEL.md
-  - Results: RESULTS.md
-  - Cross-check: CROSSCHECK.md
-  - Extending: EXTENDING.md
+  - Tutorial: tutorial.md
+  - How-to guides:
+      - Write a run spec: howto/write-a-spec.md
+      - Run on a GPU: howto/gpu.md
+      - Sweep on a Dask cluster: howto/dask-cluster.md
+      - View runs in ParaView and OVITO: howto/viewers.md
+      - Cross-check against LAMMPS: howto/crosscheck-lammps.md
+      - Add a contact sub-model (extending): EXTENDING.md
   - Reference:
+      - Command lines: reference/commands.md
       - Spec reference: reference/spec.md
+      - "Runs: the bed, the drive, the checks": reference/runs.md
       - Registry: reference/registry.md
-  - API reference:
-      - taichi_dem: api/taichi_dem.md
-      - analysis: api/analysis.md
-  - Validation:
-      - The frictionless control: validation/damping/README.md
-      - LAMMPS cross-check: validation/lammps/README.md
-      - LIGGGHTS controls: validation/liggghts/README.md
-      - Control laws table: figures/control_laws.md
-      - The controls in the paper's silo: figures/wide_silo_controls.md
-      - The ladder in grain size: figures/ladder.md
-      - "The paper-size run: its first periods": figures/paper_size.md
-      - The runs' digests: results/README.md
-  - Changelog: changelog.md
+      - Output files and variables: reference/outputs.md
+      - Reliability and reproducibility: reference/reliability.md
+      - "Python API: an overview": reference/python.md
+      - "API: taichi_dem": api/taichi_dem.md
+      - "API: analysis": api/analysis.md
+      - Code layout: reference/layout.md
+      - Tests, CI and the site: reference/testing.md
+      - Changelog: changelog.md
+  - Explanation:
+      - The model: MODEL.md
+      - Results: RESULTS.md
+      - Cross-check: CROSSCHECK.md
+      - Performance: explanation/performance.md
+      - Validation:
+          - The frictionless control: validation/damping/README.md
+          - LAMMPS cross-check: validation/lammps/README.md
+          - LIGGGHTS controls: validation/liggghts/README.md
+          - Control laws table: figures/control_laws.md
+          - The controls in the paper's silo: figures/wide_silo_controls.md
+          - The ladder in grain size: figures/ladder.md
+          - "The paper-size run: its first periods": figures/paper_size.md
+          - The runs' digests: results/README.md

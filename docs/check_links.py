@@ -6,7 +6,9 @@ docs site (``toc`` with its default slugify) both do for these headings.
     python docs/check_links.py          # exit 1 and list the broken links, else print a count
 
 The pages checked are ``PAGES`` (the README, the changelog, docs/ and the validation READMEs);
-links inside fenced or indented code blocks and inline code are not links.
+links inside fenced or indented code blocks and inline code are not links. A link to a page the
+site's build generates (``GENERATED``: the spec reference, the registry, the API pages, which
+docs/gen_reference.py writes at build time and the checkout does not hold) is a link to a page.
 """
 
 import re
@@ -16,6 +18,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = ["README.md", "CHANGELOG.md", "docs/**/*.md", "validation/**/README.md"]
+# the pages of docs/ that the build generates (docs/gen_reference.py; a test keeps the two in step)
+GENERATED = ["docs/reference/spec.md", "docs/reference/registry.md", "docs/api/taichi_dem.md", "docs/api/analysis.md"]
 
 _FENCE = re.compile(r"^(\s*)(```|~~~)")
 _INLINE_CODE = re.compile(r"(`+).+?\1")
@@ -102,6 +106,8 @@ def check(root: Path = ROOT) -> tuple[list[str], int]:
             path_part, _, anchor = target.partition("#")
             where = f"{page.relative_to(root)}:{number}: {target}"
             resolved = (page.parent / path_part).resolve() if path_part else page
+            if any(resolved == (root / g).resolve() for g in GENERATED):
+                continue  # made by the build; its anchors are not checked here
             if not resolved.exists():
                 errors.append(f"{where} (no such file)")
                 continue

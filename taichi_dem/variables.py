@@ -1,4 +1,5 @@
-"""``python -m taichi_dem.variables``: prints the README's variable tables (taichi_dem/recording/variables.py)."""
+"""``python -m taichi_dem.variables``: prints the variable tables of docs/reference/outputs.md
+(from taichi_dem/recording/variables.py)."""
 if __name__ == "__main__":
     from taichi_dem.recording.variables import markdown
 

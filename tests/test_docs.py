@@ -90,6 +90,11 @@ def test_relative_links_resolve():
     assert not errors, "broken links:\n" + "\n".join(errors)
 
 
+def test_link_check_knows_the_generated_pages():
+    generated = {"docs/" + site for site in gen.generated_pages() if site.startswith(("reference/", "api/"))}
+    assert generated == set(check_links.GENERATED)
+
+
 def test_link_check_finds_broken_links(tmp_path):
     (tmp_path / "docs").mkdir()
     (tmp_path / "docs" / "A.md").write_text("# A page\n\n## Second `part`\n")
@@ -121,13 +126,29 @@ def test_site_builds_strict(tmp_path):
                              "-d", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=300,
                             env={**os.environ, "NO_MKDOCS_2_WARNING": "1"})
     assert result.returncode == 0, result.stdout + result.stderr
-    for page in ["index.html", "MODEL.html", "RESULTS.html", "CROSSCHECK.html", "EXTENDING.html",
-                 "reference/spec.html", "reference/registry.html", "api/taichi_dem.html", "api/analysis.html"]:
+    for page in ["index.html", "tutorial.html", "MODEL.html", "RESULTS.html", "CROSSCHECK.html", "EXTENDING.html",
+                 "reference/spec.html", "reference/registry.html", "reference/commands.html",
+                 "reference/outputs.html", "explanation/performance.html", "howto/gpu.html",
+                 "api/taichi_dem.html", "api/analysis.html"]:
         assert (out / page).is_file(), page
     spec_page = (out / "reference" / "spec.html").read_text()
     assert "particles.diameter" in spec_page
     api = (out / "api" / "analysis.html").read_text()
     assert 'id="analysis.load.load_run"' in api
+
+
+def test_the_site_is_arranged_for_learning():
+    """The nav's four parts, in order (tutorial, how-to guides, reference, explanation), each
+    page of the nav a file of docs/ or one the build generates, and a short front page."""
+    nav = (ROOT / "mkdocs.yml").read_text().split("\nnav:\n", 1)[1]
+    parts = re.findall(r"^  - ([^:]+):", nav, re.M)
+    assert parts == ["Home", "Tutorial", "How-to guides", "Reference", "Explanation"], parts
+    generated = set(gen.generated_pages())
+    for page in re.findall(r":\s+(\S+\.md)\s*$", nav, re.M):
+        assert page in generated or (ROOT / "docs" / page).is_file(), page
+    for page in ["MODEL.md", "RESULTS.md", "CROSSCHECK.md", "EXTENDING.md", "reference/spec.md", "tutorial.md"]:
+        assert f" {page}\n" in nav, page
+    assert len((ROOT / "README.md").read_text().splitlines()) <= 150
 
 
 # machine-local paths and work-log wording that a reader of a clean clone cannot use (issue 27, item 5)

@@ -1,4 +1,4 @@
-"""A run continued by a later version (README, Reliability): a spec field added since the run
+"""A run continued by a later version (docs/reference/reliability.md): a spec field added since the run
 began takes its default, recorded in history.jsonl; a checkpoint whose layout
 (recording/layout.py) this code cannot continue is refused naming what changed, with
 nothing in the run directory touched; one it can continue across resumes as before."""

@@ -1,7 +1,9 @@
-"""Every command the README shows runs: its module (or ``taichi-dem`` subcommand) exists and
-answers ``--help``, and every concrete run of a spec passes ``--dry-run`` (the spec, its
-overrides and filling.file checked, nothing run). Commands that need data name it (a run
-directory the README's main job or a sweep writes)."""
+"""Every command the README and the documentation's reference and how-to pages show runs: its
+module (or ``taichi-dem`` subcommand) exists and answers ``--help``, and every concrete run of a
+spec passes ``--dry-run`` (the spec, its overrides and filling.file checked, nothing run).
+Commands that need data name it (a run directory the README's main job or a sweep writes); runs
+that continue a run directory (``--resume``, ``--extend``) or ask for a GPU are left to the
+tests of those (the tutorial's commands run in tests/test_tutorial.py)."""
 
 import re
 import shlex
@@ -17,11 +19,16 @@ from conftest import ROOT
 PLACEHOLDER = re.compile(r"\b[A-Z][A-Z_]+\b|\[|\|")  # SPEC.json, RUN_DIR, [--out DIR], cpu|gpu
 
 
-def readme_commands() -> list[list[str]]:
-    """The README's indented command lines of taichi_dem (python -m MODULE or taichi-dem
+PAGES = ["README.md", "docs/reference/commands.md", "docs/howto/*.md"]  # the tutorial: tests/test_tutorial.py
+
+
+def readme_commands(pages=("README.md",)) -> list[list[str]]:
+    """The pages' indented command lines of taichi_dem (python -m MODULE or taichi-dem
     COMMAND), after ``&&`` and before a ``#`` comment, as python -m argument lists."""
     out = []
-    for line in (ROOT / "README.md").read_text().splitlines():
+    lines = [line for pattern in pages for page in sorted(ROOT.glob(pattern))
+             for line in page.read_text().splitlines()]
+    for line in lines:
         if not line.startswith("    "):
             continue
         for part in line.split("#")[0].split("&&"):
@@ -34,13 +41,23 @@ def readme_commands() -> list[list[str]]:
     return out
 
 
-COMMAND_LINES = readme_commands()
+COMMAND_LINES = readme_commands(PAGES)
 
 
 def test_the_readme_shows_the_main_job_and_the_package_commands():
-    modules = {c[0] for c in COMMAND_LINES}
+    readme = readme_commands()
+    modules = {c[0] for c in readme}
     assert {"taichi_dem.run", "taichi_dem.apps.run", "taichi_dem.apps.registry_command", "analysis.report"} <= modules
-    assert ["taichi_dem.run", "quick_deep"] in COMMAND_LINES
+    assert ["taichi_dem.run", "quick_deep"] in readme
+
+
+def test_the_reference_pages_show_every_command():
+    from taichi_dem.apps.main import COMMANDS
+
+    modules = {c[0] for c in readme_commands(["docs/reference/commands.md"])}
+    missing = {name for name, (module, _) in COMMANDS.items() if module and module not in modules
+               and module.replace("taichi_dem.apps.", "taichi_dem.") not in modules}
+    assert not missing, f"docs/reference/commands.md shows no command line of {missing}"
 
 
 @pytest.mark.parametrize("module", sorted({c[0] for c in COMMAND_LINES}))
@@ -51,7 +68,7 @@ def test_every_readme_command_answers_help(module):
 
 
 RUNS = [c for c in COMMAND_LINES if c[0] in ("taichi_dem.run", "taichi_dem.apps.run")
-        and not PLACEHOLDER.search(" ".join(c[1:])) and "--dry-run" not in c]
+        and not PLACEHOLDER.search(" ".join(c[1:])) and not {"--dry-run", "--resume", "--extend", "--arch"} & set(c)]
 
 
 @pytest.mark.parametrize("argv", RUNS, ids=[" ".join(c[1:]) for c in RUNS])

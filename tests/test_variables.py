@@ -1,4 +1,5 @@
-"""The variable table (taichi_dem/recording/variables.py) is what the run writes and what the README says."""
+"""The variable table (taichi_dem/recording/variables.py) is what the run writes and what the
+output reference (docs/reference/outputs.md) says."""
 
 import re
 
@@ -11,10 +12,10 @@ from taichi_dem.recording.variables import FILES, VARIABLES, markdown, of_file
 from conftest import ROOT
 
 
-def test_readme_table_is_the_generated_one():
-    text = (ROOT / "README.md").read_text()
+def test_output_reference_table_is_the_generated_one():
+    text = (ROOT / "docs" / "reference" / "outputs.md").read_text()
     block = re.search(r"<!-- variables:[^\n]*-->\n(.*?)<!-- /variables -->", text, re.S)
-    assert block, "README.md: the variables block is missing"
+    assert block, "docs/reference/outputs.md: the variables block is missing"
     assert block.group(1) == markdown(), "regenerate it: python -m taichi_dem.variables"
 
 

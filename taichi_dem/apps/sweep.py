@@ -3,7 +3,7 @@
 
 Without ``--scheduler`` a LocalCluster starts with ``--workers`` worker processes (default:
 one per core, each run on ``--threads`` threads, default 1); with it, the runs go to that
-scheduler — any Dask cluster, e.g. one made by dask-jobqueue on SLURM or PBS (see README).
+scheduler — any Dask cluster, e.g. one made by dask-jobqueue on SLURM or PBS (docs/howto/dask-cluster.md).
 Each run is ``python -m taichi_dem.run`` in a subprocess on a worker, writing to
 ``OUT/<run id>``: a complete run is skipped, an interrupted one (checkpoint present) is
 resumed, a failed one is reported with its reason without stopping the others; one held by

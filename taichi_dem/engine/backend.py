@@ -70,7 +70,7 @@ def init(arch: str = "cpu", cpu_threads: int | None = None) -> str:
     used, name = choose(arch)
     # fast math off (TI_FAST_MATH=1 turns it on, for comparisons): the compiler keeps the
     # source's floating-point order, so the same arithmetic gives the same bits whatever the
-    # code's structure (README, Reproducibility); its cost was within the noise of the
+    # code's structure (docs/reference/reliability.md, Reproducibility); its cost was within the noise of the
     # throughput measurement (benchmarks/RESULTS.md).
     kwargs = dict(default_fp=ti.f64, default_ip=ti.i32, random_seed=0, offline_cache=True,
                   fast_math=os.environ.get("TI_FAST_MATH", "0") == "1")

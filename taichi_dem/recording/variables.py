@@ -2,9 +2,10 @@
 and for each variable its dims, type, units, long_name and how it is computed.
 
 The NetCDF writers create the files from it (writers.py), the observables' device
-reductions are named after it (observables.py), and the README's table of variables is
-generated from it (``python -m taichi_dem.variables`` prints it; a test checks the README
-holds exactly that text). A new output is one row here, plus the code that computes it.
+reductions are named after it (observables.py), and the output reference's table of
+variables (docs/reference/outputs.md) is generated from it (``python -m taichi_dem.variables``
+prints it; a test checks that the page holds exactly that text). A new output is one row
+here, plus the code that computes it.
 """
 
 from dataclasses import dataclass
@@ -180,7 +181,7 @@ def of_file(file: str) -> list:
 
 
 def markdown() -> str:
-    """The README's table of variables."""
+    """The table of variables of docs/reference/outputs.md."""
     lines = ["| file | variable | dims | unit | meaning |", "|---|---|---|---|---|"]
     for file in FILES:
         for k, v in enumerate(of_file(file)):
