@@ -1,6 +1,6 @@
 """Values at fixed phases of the drive, period by period (docs/MODEL.md §10.6, Eq. 31).
 
-The drive (taichi_dem/drive.py, Eq. 13) is z(t) = a_sin sin wt + a_cos (1 - cos wt)
+The drive (taichi_dem/model/drive.py, Eq. 13) is z(t) = a_sin sin wt + a_cos (1 - cos wt)
 = R sin(wt - theta) + a_cos with theta = atan2(a_cos, a_sin), so its lowest point, its
 rising passage through the middle of the stroke and its top are at wt = theta - pi/2, theta
 and theta + pi/2 (for the paper's sine start: t/T = 3/4, 0 and 1/4 of each period; the
