@@ -183,6 +183,16 @@ def output_bytes_after(spec, k: int, sched=None) -> int:
     return sum(max(0, _file_bytes(spec, f, end[f]) - _file_bytes(spec, f, now[f])) for f in end)
 
 
+def output_bytes_at(spec, k: int, sched=None) -> int:
+    """Bytes the uncompressed output files hold once sample ``k`` is written, by disk_bytes'
+    table (``sched``: the run's Schedule, made from the spec if not given); the compressed
+    files and the checkpoints are not in it."""
+    from .run import Schedule
+
+    sched = sched or Schedule(spec, derive(spec).dt)
+    return sum(_file_bytes(spec, f, n) for f, n in _records(spec, sched, k).items())
+
+
 def disk_bytes(spec, plan: Plan, slots: int) -> dict[str, int | None]:
     """Bytes of each output file at the end of the run, from the variable table (uncompressed
     records, each variable at least one HDF5 chunk, plus the file's metadata); None for a

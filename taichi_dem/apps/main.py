@@ -13,6 +13,8 @@ COMMANDS = {  # command -> (module, one line of help); module None: not availabl
     "run": ("taichi_dem.apps.run", "the vibrated-tube run of a spec: fill, vibrate, write NetCDF outputs"),
     "collide": ("taichi_dem.apps.collide", "one impact (sphere-wall or sphere-sphere) through the engine's kernels"),
     "sweep": ("taichi_dem.apps.sweep", "the runs of a sweep file on dask.distributed (extra: taichi_dem[sweep])"),
+    "status": ("taichi_dem.apps.status", "a run's state and health (memory, disk, steps/s, rebuilds, expected end); "
+                                          "a table for a sweep"),
     "registry": ("taichi_dem.apps.registry_command", "the packaged run specs: list (with estimated cost), show, copy"),
     "report": ("analysis.report", "figures and summary.json of run or sweep directories"),
     "schema": ("taichi_dem.apps.schema", "write (or --check) registry/schema.json, the JSON Schema of a run spec"),

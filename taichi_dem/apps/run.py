@@ -548,6 +548,7 @@ class VibratedRun:
         self.pour_seconds = None  # the pour's wall time, if this start poured
         self.loop_start = None  # (wall clock, engine steps) after the loop's first sample (kernels compiled)
         self._state, self._state_revision = None, None  # state_now's read and the engine revision it holds
+        self.monitor = None  # health.Monitor of the sample loop: its record after each checkpoint
 
     def prepare(self) -> None:
         from ..experiment.silo import wall_outlines
@@ -695,13 +696,28 @@ class VibratedRun:
         sched = self.sched
         self.engine.step(sched.per_sample)
         self.record(k)
-        if k % sched.checkpoint_every == 0 or k == sched.total:  # the last: for --extend
+        checkpointed = k % sched.checkpoint_every == 0 or k == sched.total  # the last: for --extend
+        if checkpointed:
             self.checkpoint(k)
         if k == sched.total:  # after the checkpoint, so that an extension drops what is written here
             for recorder in self.recorders:
                 recorder.ended(self.files[recorder.file], k)
-        if k % sched.samples_per_period == 0:
-            write_status(self.run_dir, "running", device=self.device, phase="vibrating", progress=k / sched.total)
+        if checkpointed and self.monitor is not None:
+            from .health import line
+
+            try:
+                self.log.note(line(self.monitor.at(k)))
+            except Exception as err:  # noqa: BLE001 - a measure of health never stops the run
+                self.log.warn(f"the run's health is no longer measured ({type(err).__name__}: {err})")
+                self.monitor = None
+        if k % sched.samples_per_period == 0 or checkpointed:
+            write_status(self.run_dir, "running", device=self.device, phase="vibrating", progress=k / sched.total,
+                         **self.health())
+
+    def health(self) -> dict:
+        """status.json's ``health``: the monitor's last record (health.py), if it has one."""
+        last = self.monitor.last if self.monitor is not None else None
+        return {} if last is None else {"health": last}
 
     def check_stop(self, k: int) -> None:
         """After sample ``k``: stop (``stop``) for a SIGTERM or SIGINT asked for, or for a
@@ -762,7 +778,14 @@ class VibratedRun:
         bar = tqdm(total=sched.total, initial=self.k0, unit="sample", disable=self.args.quiet, file=sys.stderr,
                    mininterval=0.1 if tty else 30.0, maxinterval=10.0 if tty else 60.0,
                    bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} samples [{elapsed}<{remaining}] {postfix}")
+        from .health import Monitor
+
         t_wall, s_wall = time.perf_counter(), engine.steps
+        try:
+            self.monitor = Monitor(self)
+            self.monitor.begin(self.k0)
+        except Exception as err:  # noqa: BLE001 - a measure of health never stops the run
+            self.log.warn(f"the run's health is not measured ({type(err).__name__}: {err})")
         try:
             with self.signals.deferred():
                 self.check_stop(self.k0)
@@ -787,7 +810,7 @@ class VibratedRun:
         from .recorders import Timeseries
 
         write_status(self.run_dir, "complete", device=self.device, steps=self.engine.steps,
-                     simulated_time=self.engine.time, regime=self.spec.regime())
+                     simulated_time=self.engine.time, regime=self.spec.regime(), **self.health())
         per = self.sched.samples_per_period
         periods = self.sched.total / per
         rise = Timeseries.mean_of_last(self.files, "capillary_rise", per)

@@ -22,6 +22,7 @@ cannot overflow), each cell's particles sorted by slot so that the order is repr
 
 
 import math
+import time
 
 import numpy as np
 import taichi as ti
@@ -93,6 +94,7 @@ class NeighborList:
         self.outside = ti.field(ti.i32, ())
         self.nonfinite = ti.field(ti.i32, ())
         self.rebuilds = 0
+        self.rebuild_seconds = 0.0  # wall time in rebuild(), the sorting included (read back: synchronised)
 
     # -- binning -----------------------------------------------------------------
     @ti.func
@@ -264,7 +266,10 @@ class NeighborList:
     def rebuild(self, x, radius, reorder=None) -> None:
         """Rebuild the lists from positions ``x``; raise on overflow or a particle outside.
         ``reorder``, if given, moves the particles into cell order, with the cell list, and
-        fills the previous-slot buffers itself (reorder.py)."""
+        fills the previous-slot buffers itself (reorder.py). Counts itself (``rebuilds``) and
+        its wall time (``rebuild_seconds``: the step before it ended with a value read back
+        and it ends with one, so the time is the rebuild's on a GPU too)."""
+        t0 = time.perf_counter()
         self.bin(x)
         if reorder is None:
             self._save_old()
@@ -273,6 +278,7 @@ class NeighborList:
         self._build(x, radius, self.skin)
         self.rebuilds += 1
         found = int(self.max_candidates[None])
+        self.rebuild_seconds += time.perf_counter() - t0
         if found > self.capacity:
             raise ContactOverflowError(
                 f"a particle has {found} neighbours within the skin but only "
