@@ -80,6 +80,17 @@ def test_status_prints_a_table_of_a_sweeps_runs(tiny_run, tmp_path, capsys):
     assert "1 stopped" in out[0] and out[3].split()[2] == "stopped" and out[3].endswith("-")
 
 
+def test_a_sweeps_table_says_which_run_fills_and_which_waits_for_a_pour():
+    waiting = {"seen": "running", "phase": "filling",
+               "waiting_for": "PID 4242 on host h, pouring the same bed into the filling cache"}
+    rows = status.table([("r_pours", "", {"seen": "running", "phase": "filling"}), ("r_waits", "", waiting),
+                         ("r_vibrates", "", {"seen": "running", "phase": "vibrating"})])
+    pours, waits, vibrates = rows[1:]
+    assert "running: filling" in pours
+    assert "running: waiting for PID 4242's pour" in waits
+    assert vibrates.split()[2] == "running" and "filling" not in vibrates and "waiting" not in vibrates
+
+
 def test_status_of_a_directory_without_runs_exits_2(tmp_path, capsys):
     with pytest.raises(SystemExit) as stop:
         dispatch(["status", str(tmp_path)])

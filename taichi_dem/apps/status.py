@@ -113,6 +113,11 @@ def table(rows: list[tuple[str, str, dict]]) -> list[str]:
     for run_id, point, st in rows:
         h = st.get("health") or {}
         seen = st["seen"].split(" (")[0]
+        shown = seen
+        if seen == "running" and st.get("waiting_for"):
+            shown = f"running: waiting for {st['waiting_for'].split(' on host')[0]}'s pour"
+        elif seen == "running" and st.get("phase") == "filling":
+            shown = "running: filling"
         period = f"{h['period']:g}/{h['periods']:g}" if h else "-"
         written = (f"{_short(h['written_bytes'] - h['compressed_bytes'])} / {_short(h['estimated_bytes_now'])}"
                    if h else "-")
@@ -121,7 +126,7 @@ def table(rows: list[tuple[str, str, dict]]) -> list[str]:
                     f"{h['rebuilds_per_period']:.1f} ({100 * (h.get('rebuild_share') or 0):.1f} %)")
         end = ("-" if not h else "done" if h["sample"] >= h["samples"] else
                "-" if seen != "running" else h.get("expected_end") or "-")
-        body.append((run_id, point or "-", seen, period, _short(h.get("rss_bytes")), _short(h.get("peak_rss_bytes")),
+        body.append((run_id, point or "-", shown, period, _short(h.get("rss_bytes")), _short(h.get("peak_rss_bytes")),
                      written, rate, rebuilds, end))
     widths = [max(len(str(r[i])) for r in [head, *body]) for i in range(len(head))]
     return ["  ".join(str(c).ljust(w) for c, w in zip(r, widths)).rstrip() for r in [head, *body]]
