@@ -177,6 +177,10 @@ def test_complete_run_is_not_overwritten_without_force(tiny_run):
     res = run_cli("--out", str(tiny_run), "--set", PERIODS)
     assert res.returncode == 2 and "--force" in res.stderr and "Traceback" not in res.stderr
     assert {p.name: p.stat().st_mtime_ns for p in tiny_run.iterdir()} == before
+    # a requeued job's --resume of the complete run: nothing to do, exit 0, nothing touched
+    res = run_cli("--out", str(tiny_run), "--set", PERIODS, "--resume")
+    assert res.returncode == 0 and "complete, nothing to resume" in res.stderr, res.stderr
+    assert {p.name: p.stat().st_mtime_ns for p in tiny_run.iterdir()} == before
 
 
 @pytest.mark.parametrize("edit, needle", [

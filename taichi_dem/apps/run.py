@@ -169,8 +169,12 @@ def prepare_dir(run_dir: Path, resume: bool, force: bool, extend: bool = False, 
     if status is not None:
         if force:
             clear(run_dir)
+        elif status["state"] == "complete" and resume:  # a requeued job: its work is done
+            print(f"{run_dir}: complete, nothing to resume (--extend N runs it N periods longer, --force "
+                  "overwrites it)", file=sys.stderr)
+            sys.exit(0)
         elif status["state"] == "complete":
-            fail(f"--out {run_dir}: holds a complete run; use --force to overwrite it")
+            fail(f"--out {run_dir}: holds a complete run; use --resume (nothing to do), --extend or --force")
         elif not resume:
             fail(f"--out {run_dir}: holds an unfinished run ({state}); use --resume or --force")
         else:
