@@ -18,7 +18,7 @@ The sub-packages are the floors of the code, each importing only those below it
 (tests/test_layers.py): ``model`` (the spec and its physics, no Taichi) <- ``engine`` (the
 DEM on Taichi) <- ``recording`` (observables, variable table, writers, run directory) <-
 ``experiment`` (the silo-tube system and its initial bed) <- ``apps`` (the command lines).
-The modules taichi_dem/run.py, collide.py, sweep.py, schema.py, variables.py and main.py
+The modules taichi_dem/run.py, collide.py, sweep.py, schema.py, variables.py and __main__.py
 are only the entry points of the documented commands.
 """
 

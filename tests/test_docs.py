@@ -151,7 +151,7 @@ def test_the_site_is_arranged_for_learning():
     assert len((ROOT / "README.md").read_text().splitlines()) <= 150
 
 
-# machine-local paths and work-log wording that a reader of a clean clone cannot use (issue 27, item 5)
+# machine-local paths and work-log wording that a reader of a clean clone cannot use
 _LOCAL = re.compile(r"/work/|/root/|/home/\w|runcode|other engineer|last session|\bhelper\b", re.I)
 
 

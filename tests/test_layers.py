@@ -93,8 +93,7 @@ def violations(extra: dict | None = None) -> list[str]:
 def test_every_module_is_in_a_floor():
     """No module of taichi_dem outside the sub-packages but the package's own and the entry shims."""
     top = sorted(p.name for p in PACKAGE.glob("*.py"))
-    assert top == ["__init__.py", "__main__.py", "collide.py", "main.py", "run.py", "schema.py", "sweep.py",
-                   "variables.py"]
+    assert top == ["__init__.py", "__main__.py", "collide.py", "run.py", "schema.py", "sweep.py", "variables.py"]
     assert sorted(p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()) == sorted(LAYERS)
     for layer in LAYERS:
         assert ast.get_docstring(ast.parse((PACKAGE / layer / "__init__.py").read_text())), layer

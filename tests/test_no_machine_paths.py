@@ -1,4 +1,4 @@
-"""No committed file names an absolute path of the machine that made it (issue 44, item 5):
+"""No committed file names an absolute path of the machine that made it:
 home directories, checkout and run folders (/work, /mnt, /scratch, /data, /srv) in every
 git-tracked text file, and /tmp as well in the digests of results/ (their text files and the
 NetCDF files' string attributes) and in the notebooks' outputs. A command in the docs may name

@@ -1,4 +1,4 @@
-"""Runs that share a filling cache (issue 46, item 5): two processes asking for one cache key
+"""Runs that share a filling cache: two processes asking for one cache key
 at once → one pours, the other waits for its entry (and says so), and both start from
 bitwise the same bed; a waiter whose pourer dies takes the lock over and pours itself; a
 lock left by a dead process is taken over at once; a cache that cannot be locked is used

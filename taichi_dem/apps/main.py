@@ -9,7 +9,7 @@ import sys
 
 from . import cli
 
-COMMANDS = {  # command -> (module, one line of help); module None: not available yet
+COMMANDS = {  # command -> (module, one line of help)
     "run": ("taichi_dem.apps.run", "the vibrated-tube run of a spec: fill, vibrate, write NetCDF outputs"),
     "collide": ("taichi_dem.apps.collide", "one impact (sphere-wall or sphere-sphere) through the engine's kernels"),
     "sweep": ("taichi_dem.apps.sweep", "the runs of a sweep file on dask.distributed (extra: taichi_dem[sweep])"),
@@ -38,7 +38,7 @@ def usage() -> str:
               f"  {cli.DISPATCHER} run registry/quick/quick_baseline.json",
               f"  {cli.DISPATCHER} report runs/quick_baseline",
               f"  {cli.DISPATCHER} collide registry/paper_baseline.json --partner wall --vn 1 --json", "",
-              "exit codes: those of the command; 2 for an unknown or unavailable command."]
+              "exit codes: those of the command; 2 for an unknown command."]
     return "\n".join(lines) + "\n"
 
 
@@ -59,10 +59,6 @@ def main(argv=None) -> int:
         print(f"error: unknown command {command!r} (choose from {', '.join(COMMANDS)})", file=sys.stderr)
         return cli.EXIT_BAD_INPUT
     module, _ = COMMANDS[command]
-    if module is None:
-        print(f"error: {cli.DISPATCHER} {command}: not available yet in taichi_dem {cli.version_text().split()[-1]}",
-              file=sys.stderr)
-        return cli.EXIT_BAD_INPUT
     cli._via_dispatcher = True
     return importlib.import_module(module).main(rest)
 

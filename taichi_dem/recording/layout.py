@@ -53,8 +53,6 @@ from pathlib import Path
 
 from .variables import FILES, PACKED, of_file, written
 
-PARTS = {"particles": "per-particle record", "contacts": "contact history", "outputs": "outputs"}
-
 
 def current(spec, wall_kinds: list[str]) -> dict:
     """This code's layout for ``spec`` (its contact law and output section), the system's

@@ -61,20 +61,6 @@ def start_step(dump_every: int) -> int:
 # runs/, ignored by git); the defaults of --packing, --out and --taichi are in it (README.md).
 RUNS = Path(os.environ.get("TAICHI_DEM_RUNS", "runs"))
 
-# The deep-bed system of the brief, used while registry/deep/baseline.json does not exist.
-DEEP_DEFAULT = {
-    "name": "deep_baseline (built-in default of validation/lammps/crosscheck.py)",
-    "particles": {"count": 12400, "diameter": 0.0012, "density": 2500.0},
-    "material": {"youngs_modulus": 1.0e7, "poisson_ratio": 0.25, "restitution": 0.5,
-                 "reference_velocity": 1.0},
-    "friction": {"particle_particle": {"sliding": 0.8, "rolling": 0.0},
-                 "particle_wall": {"sliding": 0.58, "rolling": 0.0}},
-    "numerics": {"dt_fraction": 30.0},
-    "gravity": 9.81,
-    "silo": {"diameter": 0.02, "bottom": -0.03, "height": 0.26},
-    "tube": {"inner_diameter": 0.008, "wall_thickness": 0.0006, "bottom": 0.0, "length": 0.2},
-    "vibration": {"amplitude": 0.01242, "frequency": 10.0, "periods": 2, "start": "sine"},
-}
 DEEP_SPEC = REPO / "registry" / "deep" / "baseline.json"
 
 
@@ -83,12 +69,9 @@ DEEP_SPEC = REPO / "registry" / "deep" / "baseline.json"
 # ----------------------------------------------------------------------------------------
 
 def load_spec(path: str | None) -> dict:
-    if path is None:
-        path = DEEP_SPEC if DEEP_SPEC.is_file() else None
-    if path is None:
-        spec = json.loads(json.dumps(DEEP_DEFAULT))
-        spec["_source"] = "built-in default (registry/deep/baseline.json absent)"
-        return spec
+    """The run spec at ``path`` (default registry/deep/baseline.json) as plain JSON, with
+    ``_source`` naming the file."""
+    path = DEEP_SPEC if path is None else path
     spec = json.loads(Path(path).read_text())
     spec["_source"] = str(path)
     return spec
@@ -151,14 +134,12 @@ def geometry(spec: dict) -> dict:
 
 
 def check_against_engine(spec_path: str | None, c: dict) -> str:
-    """Compare with taichi_dem.model.constants.derive where the package imports (it is being edited
-    by others; a failure to import is reported, not fatal)."""
+    """Compare with taichi_dem.model.constants.derive where the package imports (the script
+    needs only numpy and matplotlib otherwise; a failure to import is reported, not fatal)."""
     try:
         sys.path.insert(0, str(REPO))
         from taichi_dem.model.constants import derive  # noqa: PLC0415
         from taichi_dem.model.spec import load_spec as ld  # noqa: PLC0415
-        if spec_path is None and not DEEP_SPEC.is_file():
-            return "derive(): no spec file to load (built-in default used)"
         ours = derive(ld(str(spec_path or DEEP_SPEC)))
     except Exception as exc:  # noqa: BLE001
         return f"derive() not available ({type(exc).__name__}: {exc})"
@@ -879,7 +860,7 @@ def cmd_walltest(args) -> None:
         dr, dz = (fr / f, fv[2] / f) if f > 0 else (0.0, 0.0)
         rows.append((name, f, ref, ratio, dr, dz))
         print(f"{name:48s} {f:15.6g} {ref:19.6g} {ratio:7.4f}   ({dr:+.3f}, {dz:+.3f})")
-    # the moving intersect (lab frame, as the issue proposed): does the contact see the wall's velocity?
+    # the moving intersect in the lab frame: does the contact see the wall's velocity?
     lab = out / "lab_frame"
     lab.mkdir(exist_ok=True)
     xi = np.array([[geo["r_in"] - R + d, 0.0, 0.02]])
@@ -1115,8 +1096,7 @@ def main(argv=None) -> None:
     sub = ap.add_subparsers(dest="cmd", required=True)
 
     def common(p, packing=False, out=True):
-        p.add_argument("--spec", default=None, help="run spec JSON (default registry/deep/baseline.json, "
-                       "else the built-in deep-bed numbers)")
+        p.add_argument("--spec", default=None, help="run spec JSON (default registry/deep/baseline.json)")
         if packing:
             p.add_argument("--packing", default=str(RUNS / "deep_packing.csv"),
                            help="CSV with header x,y,z,radius [m] (default $TAICHI_DEM_RUNS/deep_packing.csv)")
