@@ -59,3 +59,26 @@ def test_ensemble_spread_and_separation():
     assert z[0] == 0  # t = 0: the same bed, no spread
     assert np.isclose(z[1], (110 - 101) / np.sqrt(4 / 3 + 1 / 3))
     assert np.isclose(z[2], (123 - 100) / np.sqrt(9 / 3 + 1 / 3))
+
+
+def test_inventory_rise_in_diameters_is_eq_29():
+    cmp = module("ensemble_compare")
+    s = {"column_height": np.array([0.026, 0.03]), "tube_bottom": 0.0, "d": 0.001}
+    # 1,000 grains in 26 mm at t = 0: 10 grains more are 0.26 mm, 0.26 d
+    assert np.allclose(cmp.inventory_rise_d(s, [1000, 1010, 990]), [0.26, -0.26])
+
+
+def test_the_two_code_verdicts_read_our_digest_as_analysis_verdict_does():
+    """The per-start verdict of docs/CROSSCHECK.md's two-code table (from the grain counts any
+    code writes) is the one docs/RESULTS.md's table gives for the same digest."""
+    pytest.importorskip("xarray")
+    from analysis.verdict import control_row
+
+    cmp = module("ensemble_compare")
+    digest = ROOT / "results" / "X1_ours_k0"
+    row = control_row(digest)
+    line = cmp.verdicts({"ours": [str(digest)]}, periods=7).splitlines()[-1]
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[2] == f"{row['first']}–{row['last']}"
+    assert cells[3] == f"{row['R']:.1f} ± {row['SE']:.1f}" and cells[4] == f"{row['s']:+.2f} ± {row['SE_s']:.2f}"
+    assert cells[5].startswith(row["verdict"])

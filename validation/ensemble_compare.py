@@ -6,6 +6,7 @@ directories; `validation/damping/compare.py` reads them alike) started from one 
 mean, and at t = kT) are given as the ensemble's mean ± its standard deviation across the
 starts, the gain over the t = 0 count in %, and the two ensembles' difference in units of
 its standard error (Welch: sqrt(s_a²/n_a + s_b²/n_b)); periods that both ensembles ran.
+Then every start's verdict by docs/MODEL.md §7's criterion, from its inventory rise (Eq. 29).
 
     python validation/ensemble_compare.py "ours=DIR,DIR,DIR" "LIGGGHTS=DIR,DIR,DIR" \
         [--figure PNG] [--periods P]
@@ -73,6 +74,31 @@ def markdown(groups: dict, periods: int | None = None) -> str:
     return "\n".join(lines)
 
 
+def inventory_rise_d(s: dict, period_means) -> np.ndarray:
+    """The period means of the inventory rise h_inv/d (docs/MODEL.md Eq. 29) from the period
+    means of the grains in the tube, [N(0), N_1, N_2, ...]: (N_k - N(0)) (H_c(0) - z_lo(0)) /
+    (N(0) d), with z_lo(0) the tube's end at rest (the drive starts there)."""
+    n = np.asarray(period_means, dtype=float)
+    return (n[1:] - n[0]) * (s["column_height"][0] - s["tube_bottom"]) / (n[0] * s["d"])
+
+
+def verdicts(groups: dict, periods: int | None = None) -> str:
+    """docs/MODEL.md §7's criterion (analysis.verdict.judge) on every start of every ensemble,
+    from its inventory rise over the last five whole periods compared."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from analysis.verdict import judge  # noqa: PLC0415
+
+    lines = ["| ensemble | start | window [T] | R ± SE [d] | s ± SE_s [d/T] | verdict |", "|---|---|---|---|---|---|"]
+    for label, dirs in groups.items():
+        means, _ = counts(dirs, periods)
+        for d, m in zip(dirs, means):
+            v = judge(inventory_rise_d(read_series(Path(d)), m))
+            verdict = v.verdict + (", still climbing" if v.still_climbing else "")
+            lines.append(f"| {label} | {Path(d).name} | {v.first}–{v.last} | {v.R:.1f} ± {v.SE:.1f} | "
+                         f"{v.s:+.2f} ± {v.SE_s:.2f} | {verdict} |")
+    return "\n".join(lines)
+
+
 def figure(groups: dict, out: Path) -> None:
     import matplotlib  # noqa: PLC0415
 
@@ -111,6 +137,8 @@ def main(argv=None) -> int:
                 raise ValueError(f"{g!r}: expected LABEL=DIR,DIR,...")
             groups[label] = dirs.split(",")
         print(markdown(groups, args.periods))
+        print()
+        print(verdicts(groups, args.periods))
         if args.figure is not None:
             figure(groups, args.figure)
     except (OSError, ValueError) as err:

@@ -27,7 +27,8 @@ KEYS = ("tube_particles", "column_height", "bed_height")
 
 
 def read_series(path: Path) -> dict:
-    """time, tube_particles, column_height, bed_height (SI) and the period T of a run."""
+    """time, tube_particles, column_height, bed_height (SI), the period T, the grain diameter d
+    and the tube's end at rest (tube_bottom) of a run."""
     if (path / "timeseries.nc").is_file():
         import xarray as xr  # noqa: PLC0415
         with xr.open_dataset(path / "timeseries.nc") as ds:
@@ -42,6 +43,7 @@ def read_series(path: Path) -> dict:
     else:
         raise FileNotFoundError(f"{path}: no timeseries.nc (ours), lammps_ or liggghts_timeseries.csv")
     out["T"] = 1.0 / spec["vibration"]["frequency"]
+    out["d"], out["tube_bottom"] = spec["particles"]["diameter"], spec["tube"]["bottom"]
     if not out["time"].size or out["time"][-1] < out["T"]:
         raise ValueError("not one whole period yet")
     return out
