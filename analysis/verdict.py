@@ -100,9 +100,17 @@ def control_row(path: Path) -> dict | None:
             **asdict(v), "does_not_rise": v.does_not_rise}
 
 
+def another_codes_digest(path: Path) -> bool:
+    """A LIGGGHTS or LAMMPS run's digest (validation/liggghts/control.py digest): compared
+    with this code's in docs/CROSSCHECK.md, not a row of this code's table."""
+    return not (path / "timeseries.nc").exists() and any(
+        (path / f"{code}_timeseries.csv").exists() for code in ("liggghts", "lammps"))
+
+
 def table(paths) -> pd.DataFrame:
-    """The verdict on every control among ``paths``, in the order of their names."""
-    rows = [r for r in (control_row(p) for p in sorted(map(Path, paths), key=lambda p: p.name)) if r is not None]
+    """The verdict on every control of this code among ``paths``, in the order of their names."""
+    paths = sorted((p for p in map(Path, paths) if not another_codes_digest(p)), key=lambda p: p.name)
+    rows = [r for r in map(control_row, paths) if r is not None]
     return pd.DataFrame(rows)
 
 

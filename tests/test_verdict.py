@@ -57,3 +57,15 @@ def test_fewer_than_five_whole_periods_or_a_nan_in_the_window_is_refused():
         judge([1.0, 2.0, 3.0, 4.0])
     with pytest.raises(ValueError, match="finite"):
         judge([1.0, 2.0, 3.0, float("nan"), 4.0, 5.0])
+
+
+def test_the_table_leaves_another_codes_digest_to_the_cross_check(tmp_path):
+    from analysis.verdict import another_codes_digest, table
+
+    lig = tmp_path / "X1_lig_k0"
+    lig.mkdir()
+    (lig / "liggghts_timeseries.csv").write_text("time,tube_particles\n0,1\n")
+    assert another_codes_digest(lig) and not another_codes_digest(tmp_path)
+    assert table([lig]).empty
+    with pytest.raises(FileNotFoundError):  # a folder that is neither code's digest is an error
+        table([tmp_path])
