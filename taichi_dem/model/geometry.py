@@ -46,10 +46,6 @@ class Geometry:
         area = math.pi * self.silo_radius**2
         return area * self.cell_side**2 if self.periodic else area
 
-    @property
-    def tube_wall_area(self) -> float:
-        return math.pi * (self.tube_r_out**2 - self.tube_r_in**2)
-
     def tube_wall_distance(self, p):
         """Signed distance [m] from centres ``p`` (k, 3; NumPy) to the tube's wall at rest: to
         the rectangle [r_in, r_out] x [z_lo, z_hi] in each centre's (r, z) half-plane, < 0
