@@ -25,6 +25,7 @@ from matplotlib.collections import EllipseCollection  # noqa: E402
 
 from taichi_dem.apps.cli import make_parser  # noqa: E402
 
+from .arithmetic import in_periods  # noqa: E402
 from .figures import draw_walls  # noqa: E402
 from .load import load_run  # noqa: E402
 
@@ -65,7 +66,7 @@ def animate(run_dir: Path, out: Path, periods=None, every: int = 1, fps: int = 1
     chosen = np.arange(frames.sizes["frame"])
     t = frames.time.values
     if periods is not None:
-        chosen = chosen[(t >= periods[0] * T - 1e-9 * T) & (t <= periods[1] * T + 1e-9 * T)]
+        chosen = chosen[in_periods(t, T, periods[0], periods[1], closed=True)]
     chosen = chosen[::every]
     if chosen.size == 0:
         raise ValueError("no frames in the selection")

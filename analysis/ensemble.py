@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .arithmetic import period_index, standard_error
 from .load import load_run
 from .phases import PHASES
 from .rise import period_measures
@@ -42,7 +43,7 @@ def per_period(run) -> pd.DataFrame:
         da = m[key[0]].sel(phase=key[1]) if isinstance(key, tuple) else m[key]
         rows[label] = da.values / d
     t = run.series.time.values
-    k = np.floor(t / T + 1e-9).astype(int)
+    k = period_index(t, T)
     n = run.series.tube_particles.values.astype(float)
     rows["grains in the tube"] = [n[k == j].mean() for j in range(m.sizes["period_start"])]
     out = pd.DataFrame(rows)
@@ -134,8 +135,7 @@ def case_summary(rows: pd.DataFrame) -> dict:
     for c in ["rise [d]", "H_c - z_rest [d]", "inventory rise [d]", "bed loss [d]",
               *(f"rise at {p} [d]" for p in PHASES), "grains in the tube", "grains in the tube at t = 0"]:
         x = (values if c == "grains in the tube at t = 0" else done)[c].to_numpy(float)
-        out[c] = (x.mean() if len(x) else float("nan"),
-                  x.std(ddof=1) / np.sqrt(len(x)) if len(x) > 1 else float("nan"))
+        out[c] = (x.mean() if len(x) else float("nan"), standard_error(x))
     return out
 
 
@@ -218,7 +218,7 @@ def fig_cases(cases: dict[str, list]):
             p = np.arange(1, n + 1)
             ax.plot(p, x.mean(0), "o-", ms=3, color=f"C{k}", label=f"{label} ({len(runs)})")
             if len(runs) > 1:
-                se = x.std(0, ddof=1) / np.sqrt(len(runs))
+                se = standard_error(x, axis=0)
                 ax.fill_between(p, x.mean(0) - se, x.mean(0) + se, color=f"C{k}", alpha=0.25, lw=0)
     axes[0].set_title("inventory rise: grains gained by the tube (Eq. 29)")
     axes[1].set_title("period mean of $H_c - H_{bed}$")

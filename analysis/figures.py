@@ -5,6 +5,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import EllipseCollection
 
+from .arithmetic import EPS
 from .heights import period_average
 from .tracers import tracer_kinematics
 
@@ -111,7 +112,7 @@ def tracer_set_for(run, start_period: float) -> int:
     if "tracer_period" not in tr:
         return 0
     periods = np.unique(tr.tracer_period.values)
-    return int(np.nonzero(periods <= start_period + 1e-9)[0][-1])
+    return int(np.nonzero(periods <= start_period + EPS)[0][-1])
 
 
 def fig_tracers(run, t_range=None, tracer_set=None):

@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
+from .arithmetic import standard_error
 from .profiles import _stage_selections
 from .stages import Stage
 
@@ -60,8 +61,7 @@ def pool_periods(ds: xr.Dataset, periods) -> xr.Dataset:
     dof_total = dof.sum("period")
     out["granular_temperature"] = (temperature.fillna(0) * dof).sum("period") / dof_total.where(dof_total > 0)
     for name in ("mean_vz", "packing_fraction"):
-        k = part[name].count("period")
-        out[name + "_se"] = (part[name].std("period", ddof=1) / np.sqrt(k)).where(k >= 2)
+        out[name + "_se"] = standard_error(part[name], "period")
     out["periods"] = int(part.sizes["period"])
     return out
 

@@ -3,14 +3,17 @@
 import numpy as np
 import xarray as xr
 
+from .arithmetic import EPS, in_periods, period_index, whole_periods
+
 
 def period_average(da: xr.DataArray, period: float) -> xr.DataArray:
     """Mean of ``da`` over each whole period [kT, (k+1)T), indexed by the period's start
     time ``period_start`` [s] (incomplete last periods are dropped)."""
     t = da["time"].values
-    k = np.floor(t / period + 1e-9).astype(int)
-    full = int(np.floor(t[-1] / period + 1e-9))
-    da = da.assign_coords(period_index=("time", k)).where(da["time"] < (full - 1e-6) * period, drop=True)
+    k = period_index(t, period)
+    full = whole_periods(t, period)
+    kept = in_periods(t, period, 0, full, eps=1e-6)  # the incomplete last period's samples dropped
+    da = da.assign_coords(period_index=("time", k)).where(da["time"].copy(data=kept), drop=True)
     out = da.groupby("period_index").mean()
     out = out.rename(period_index="period_start").assign_coords(period_start=out["period_index"].values * period)
     out["period_start"].attrs.update(units="s", long_name="start of the period")
@@ -69,5 +72,5 @@ def steady_state(da: xr.DataArray, period: float, tol: float, tail_periods: int 
             first, drift = k, float(change)
     time = float(starts[first]) if first < len(vals) else float("nan")
     return {"value": steady, "time": time, "uncertainty": period, "tolerance": tol, "drift": drift,
-            "reached": bool(end - time >= min_periods * period - 1e-9 * period), "tail_periods": tail_periods,
+            "reached": bool(end - time >= min_periods * period - EPS * period), "tail_periods": tail_periods,
             "min_periods": min_periods, "two_period_averages": pairs, "period_averages": avg}

@@ -43,7 +43,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import tables
+from . import arithmetic, tables
+from .arithmetic import EPS
 from .ensemble import per_period, period_gaps, seconds_per_period, steps_per_period, wall_minutes
 from .load import load_run
 
@@ -55,11 +56,9 @@ def tube_over_d(run) -> float:
 def block_means(table: pd.DataFrame, column: str, block: int) -> dict[str, float]:
     """Means of ``column`` over whole blocks of ``block`` periods ('1–10', '11–20', ...; '1', '2', ... for
     blocks of one period)."""
-    out = {}
-    for start in range(1, len(table) - block + 2, block):
-        rows = table[(table.period >= start) & (table.period < start + block)]
-        out[f"{start}" if block == 1 else f"{start}–{start + block - 1}"] = float(rows[column].mean())
-    return out
+    means = arithmetic.block_means(table.sort_values("period")[column], block, skipna=True)
+    starts = range(1, len(means) * block + 1, block)
+    return {f"{start}" if block == 1 else f"{start}–{start + block - 1}": float(m) for start, m in zip(starts, means)}
 
 
 def doubling_onset(stages: list) -> tuple[float, float]:
@@ -75,7 +74,7 @@ def mean_and_error(values) -> tuple[float, float]:
     x = np.asarray([v for v in values if np.isfinite(v)], dtype=float)
     if not len(x):
         return float("nan"), float("nan")
-    return float(x.mean()), float(x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else float("nan")
+    return float(x.mean()), float(arithmetic.standard_error(x))
 
 
 def pooled_errors(pours, errors) -> tuple[np.ndarray, int]:
@@ -105,20 +104,8 @@ def line_fit(tube_d, values, errors):
     y = np.asarray(values, dtype=float)
     e = np.asarray(errors, dtype=float)
     keep = np.isfinite(x) & np.isfinite(y)
-    x, y, e = x[keep], y[keep], e[keep]
-    if len(x) < 2 or np.ptp(x) == 0:
-        return None
-    a = np.c_[np.ones_like(x), x]
-    weighted = bool(np.all(np.isfinite(e) & (e > 0)))
-    w = 1.0 / e**2 if weighted else np.ones_like(x)
-    cov = np.linalg.inv(a.T @ (a * w[:, None]))
-    coef = cov @ (a.T @ (w * y))
-    resid = y - a @ coef
-    ndof = len(x) - 2
-    chi2 = float(w @ resid**2) if weighted else float("nan")
-    if not weighted:  # the residual variance stands for the unknown errors
-        cov = cov * float(resid @ resid) / ndof if ndof else np.full_like(cov, np.nan)
-    return coef, cov, chi2, ndof
+    fit = arithmetic.line_fit(x[keep], y[keep], e[keep])
+    return None if fit is None else tuple(fit)
 
 
 def line_test(tube_d, values, errors, spread_dof: int | None = None) -> tuple[float, int, float]:
@@ -179,7 +166,7 @@ def run_row(run, block: int, last: int, periods: int | None = None) -> dict:
     stages = run_stages(run, d)[2]
     if periods is not None:  # the stages the whole run's detector found, cut at ``periods``
         end = periods * T
-        stages = [replace(st, end=min(st.end, end)) for st in stages if st.start < end - 1e-9 * T]
+        stages = [replace(st, end=min(st.end, end)) for st in stages if st.start < end - EPS * T]
     onset, err = doubling_onset(stages)
     row["doubling from [T]"], row["± [T]"] = onset / T, err / T
     row["stages"] = ", ".join(f"{st.name} {st.start / T:.0f}–{st.end / T:.0f}" for st in stages)

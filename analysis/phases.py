@@ -15,6 +15,8 @@ import xarray as xr
 
 from taichi_dem.model.drive import Drive  # pure Python: no Taichi
 
+from . import arithmetic
+
 PHASES = ("lowest", "mid_rising", "top")
 
 
@@ -28,7 +30,7 @@ def drive_phases(vibration: dict) -> dict[str, float]:
 
 def whole_periods(da: xr.DataArray, period: float) -> int:
     """Number of whole periods [kT, (k+1)T) the series ``da`` covers."""
-    return int(np.floor(float(da["time"].values[-1]) / period + 1e-9))
+    return arithmetic.whole_periods(da["time"].values, period)
 
 
 def phase_grid(da: xr.DataArray, period: float, phases) -> np.ndarray:

@@ -5,6 +5,8 @@ sample), so a claim about a profile's shape can be weighed against it."""
 import numpy as np
 import xarray as xr
 
+from . import arithmetic
+
 
 def _pooled(profiles: xr.Dataset, periods: xr.DataArray) -> xr.DataArray:
     """Sample-weighted mean of the per-period profiles selected by the boolean ``periods``."""
@@ -37,8 +39,7 @@ def _stage_selections(profiles: xr.Dataset, stages):
 
 def standard_error(per_period: xr.DataArray) -> xr.DataArray:
     """Standard error of the mean over ``period`` (NaN periods skipped; NaN below two)."""
-    n = per_period.count("period")
-    return (per_period.std("period", ddof=1) / np.sqrt(n)).where(n >= 2)
+    return arithmetic.standard_error(per_period, "period")
 
 
 def _per_stage(profiles: xr.Dataset, stages, reduce, long_name: str) -> xr.DataArray:

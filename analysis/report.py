@@ -11,11 +11,11 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
 import xarray as xr
 
 from taichi_dem.apps.cli import make_parser
 
+from .arithmetic import whole_periods
 from .figures import fig_column_height, fig_comparison, fig_profiles, fig_rise_measures, fig_snapshot, fig_tracers
 from .flow import convection_figures
 from .heights import steady_state
@@ -65,7 +65,7 @@ def run_stages(run, tol: float) -> tuple:
     """The steady state of the capillary rise (None before 4 periods), the detector's window
     [periods] and the stages of the column height, with ``tol`` [m] as in ``summarize``."""
     T, s = run.period, run.series
-    whole = int(np.floor(float(s.time[-1]) / T + 1e-9))
+    whole = whole_periods(s.time.values, T)
     steady = steady_state(s.capillary_rise, T, tol) if whole >= 4 else None
     window = 6 if whole >= 8 else 4
     reached = steady is not None and steady["reached"]
@@ -82,7 +82,7 @@ def summarize(run, tol=None) -> tuple:
     T, d = run.period, run.diameter
     tol = d if tol is None else tol
     s = run.series
-    whole = int(np.floor(float(s.time[-1]) / T + 1e-9))
+    whole = whole_periods(s.time.values, T)
     measures = period_measures(run) if whole >= 1 else None
     steady, window, stages = run_stages(run, tol)
     steady_inventory = steady_state(run_rise_measures(run).inventory_rise, T, tol) if whole >= 4 else None
@@ -130,7 +130,7 @@ def tracer_summary(run, k, whole: int) -> dict:
         return out
     kin = tracer_kinematics(tr)
     acc = acceleration_phases(kin.acceleration)
-    span = int(np.floor((float(tr.time[-1]) - chosen) / T + 1e-9))
+    span = whole_periods(tr.time.values, T, start=chosen)
     start = chosen + (min(2.0, span - 1) * T if chosen == 0.0 else 0.0)
     out["mean_down_acceleration_g"] = _num(acc.down.values[0])
     out["mean_up_acceleration_g"] = _num(acc.up.values[0])

@@ -27,6 +27,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import xarray as xr
 
+from .arithmetic import EPS, in_periods
 from .phases import phase_grid, whole_periods
 
 ROUND_OFF = 1e-9  # an alternation below this fraction of the window's rms is round-off
@@ -88,7 +89,7 @@ def window_kinds(da: xr.DataArray, period: float, window: int = 6, tol: float = 
         fit = alternation(part)
         noise_floor = ROUND_OFF * float(np.sqrt(np.mean(part**2)))
         doubling = fit["doubling_m"] > max(tol, z * fit["doubling_se_m"], noise_floor)
-        sel = (t >= k * period - 1e-9 * period) & (t < (k + window) * period - 1e-9 * period)
+        sel = in_periods(t, period, k, k + window)
         out.append({"start_s": k * period, "end_s": (k + window) * period,
                     "kind": "period-doubling" if doubling else "periodic", **fit,
                     "power_f": spectral_power(t[sel], h[sel], 1.0 / period),
@@ -137,9 +138,9 @@ def detect_stages(da: xr.DataArray, period: float, window: int = 6, tol: float =
     centres = np.array([0.5 * (w["start_s"] + w["end_s"]) for w in wins])
     kinds = persistent_kinds(wins, window)
     t = inertial_periods * period
-    while t < t_end - 1e-9 * period:
+    while t < t_end - EPS * period:
         kind = kinds[int(np.argmin(np.abs(centres - (t + 0.5 * period))))]
-        terminal = steady_time is not None and t >= steady_time - 1e-9 * period
+        terminal = steady_time is not None and t >= steady_time - EPS * period
         name = f"{kind} {'terminal' if terminal else 'rising'}"
         end = min(t + period, t_end)
         if stages[-1].name == name:

@@ -6,6 +6,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from .arithmetic import EPS
+
 
 def load_sweep(path, complete_only: bool = True) -> xr.Dataset:
     """Open the time series of every run of a sweep directory lazily (dask-backed) into one
@@ -38,7 +40,7 @@ def load_sweep(path, complete_only: bool = True) -> xr.Dataset:
 def final_rise(ds: xr.Dataset, period: float) -> xr.DataArray:
     """Mean capillary rise over the last whole period of every run."""
     last = ds["time"].max().item()
-    sel = ds["capillary_rise"].where(ds["time"] > last - period + 1e-9 * period)
+    sel = ds["capillary_rise"].where(ds["time"] > last - period + EPS * period)
     out = sel.mean("time")
     out.attrs.update(units="m", long_name="capillary rise, mean over the last period")
     return out

@@ -9,11 +9,14 @@ two-period means); the values at each phase of each period; and block means."""
 import argparse
 import math
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from .arithmetic import block_means as means_of_blocks
+from .arithmetic import blocks, in_periods, whole_periods
 from .load import load_run
 from .phases import PHASES
 from .rise import period_measures, run_rise_measures
@@ -57,8 +60,8 @@ def period_table(run) -> pd.DataFrame:
     m = period_measures(run)
     t = s.time.values
     rows = []
-    for k in range(int(np.floor(t[-1] / T + 1e-9))):
-        sel = (t >= k * T - 1e-9 * T) & (t < (k + 1) * T - 1e-9 * T)
+    for k in range(whole_periods(t, T)):
+        sel = in_periods(t, T, k, k + 1)
         rise = s.capillary_rise.values[sel] / d
         at = m.isel(period_start=k)
         rows.append({"period": k + 1, "rise mean [d]": rise.mean(), "rise sd [d]": rise.std(ddof=1),
@@ -102,18 +105,27 @@ def block_means(table: pd.DataFrame, size: int) -> pd.DataFrame:
     """Means and standard deviations of the period means over blocks of ``size`` periods, the
     bed's mean and lowest height in the block and the mean number of particles in the tube;
     then the mean and standard deviation over the block of each of BLOCK_MEASURES."""
-    g = (table["period"] - 1) // size
-    out = table.groupby(g).agg(first=("period", "min"), last=("period", "max"),
-                               mean=("rise mean [d]", "mean"), sd=("rise mean [d]", "std"),
-                               bed=("bed mean [mm]", "mean"), bed_min=("bed min [mm]", "min"),
-                               tube=("particles in tube", "mean"))
-    out = out.rename(columns={"mean": "rise, mean of period means [d]", "sd": "sd of period means [d]",
-                              "bed": "bed mean [mm]", "bed_min": "bed min [mm]", "tube": "particles in tube"})
+    table = table.sort_values("period")
+
+    def mean(name):  # the last block may be incomplete; NaNs left out, as a table's are
+        return means_of_blocks(table[name], size, partial=True, skipna=True)
+
+    def each(name, reduce):
+        with warnings.catch_warnings():  # a block of one period has no sd, one of NaNs no min: NaN
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return [reduce(b) for b in blocks(table[name].to_numpy(float), size, partial=True)]
+
+    periods = blocks(table["period"].to_numpy(), size, partial=True)
+    out = pd.DataFrame({"first": [int(p.min()) for p in periods], "last": [int(p.max()) for p in periods],
+                        "rise, mean of period means [d]": mean("rise mean [d]"),
+                        "sd of period means [d]": each("rise mean [d]", lambda b: np.nanstd(b, ddof=1)),
+                        "bed mean [mm]": mean("bed mean [mm]"), "bed min [mm]": each("bed min [mm]", np.nanmin),
+                        "particles in tube": mean("particles in tube")})
     for name in BLOCK_MEASURES:
         short = name.replace(" mean [d]", "").replace(" [d]", "")
-        out[f"{short}, mean [d]"] = table.groupby(g)[name].mean()
-        out[f"{short}, sd [d]"] = table.groupby(g)[name].std()
-    return out
+        out[f"{short}, mean [d]"] = mean(name)
+        out[f"{short}, sd [d]"] = each(name, lambda b: np.nanstd(b, ddof=1))
+    return out.rename_axis("period")
 
 
 def markdown(df: pd.DataFrame, digits: int = 3) -> str:

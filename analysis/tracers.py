@@ -3,6 +3,8 @@
 import numpy as np
 import xarray as xr
 
+from .arithmetic import in_periods, whole_periods
+
 GRAVITY_ATTR = "gravity_m_s2"  # the run's g, an attribute of its files (analysis.load sets it on older runs)
 
 
@@ -25,8 +27,8 @@ def phase_lag(signal: xr.DataArray, reference: xr.DataArray, period: float) -> x
     """Phase of ``signal``'s component at f = 1/T behind ``reference``'s, in periods
     (0 ≤ lag < 1); over whole periods of the common time axis."""
     t = reference["time"].values
-    n = int(np.floor((t[-1] - t[0]) / period + 1e-9))
-    sel = t < t[0] + n * period - 1e-9 * period
+    n = whole_periods(t, period, start=t[0])
+    sel = in_periods(t, period, 0, n, start=t[0])
     basis = np.exp(-2j * np.pi * t[sel] / period)
     ref = np.angle(np.sum(reference.values[sel] * basis))
     sig = signal.isel(time=np.nonzero(sel)[0])
@@ -58,10 +60,10 @@ def oscillation_amplitude(displacement: xr.DataArray, period: float, start: floa
     """Mean over whole periods from ``start`` of half the range (max - min) of the signal
     within each period: the oscillation amplitude without the net drift."""
     t = displacement["time"].values
-    n = int(np.floor((t[-1] - start) / period + 1e-9))
+    n = whole_periods(t, period, start=start)
     halves = []
     for k in range(n):
-        sel = (t >= start + k * period - 1e-9 * period) & (t < start + (k + 1) * period - 1e-9 * period)
+        sel = in_periods(t, period, k, k + 1, start=start)
         part = displacement.isel(time=np.nonzero(sel)[0])
         halves.append(0.5 * (part.max("time") - part.min("time")))
     if not halves:

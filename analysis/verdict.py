@@ -11,7 +11,6 @@ draws the tube's grains against time for each of them.
 """
 
 import argparse
-import math
 import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -22,6 +21,7 @@ import pandas as pd
 from taichi_dem.model.geometry import Geometry  # no Taichi
 from taichi_dem.model.spec import RunSpec
 
+from .arithmetic import line_fit, standard_error
 from .load import load_run
 from .rise import period_measures
 
@@ -57,11 +57,9 @@ def judge(period_means) -> Verdict:
         raise ValueError(f"the verdict needs at least {WINDOW} whole periods with finite means, got {m.tolist()}")
     y = m[-WINDOW:]
     x = np.arange(len(m) - WINDOW + 1, len(m) + 1, dtype=float)
-    R, SE = float(y.mean()), float(y.std(ddof=1) / math.sqrt(WINDOW))
-    dx = x - x.mean()
-    s = float((dx * (y - R)).sum() / (dx**2).sum())
-    residual = y - (R + s * dx)
-    SE_s = float(math.sqrt((residual**2).sum() / (WINDOW - 2) / (dx**2).sum()))
+    R, SE = float(y.mean()), float(standard_error(y))
+    line = line_fit(x, y, centred=True)
+    s, SE_s = line.slope, line.slope_se
     verdict = "drains" if R + 2 * SE < 0 else "rises" if R - 2 * SE > RISES_ABOVE_D else "holds"
     return Verdict(int(x[0]), int(x[-1]), R, SE, s, SE_s, verdict, s - 2 * SE_s > 0)
 

@@ -15,19 +15,19 @@ import argparse
 import numpy as np
 
 import analysis as an
+from analysis.arithmetic import block_means, standard_error
 from analysis.flow import frame_fields, load_fields
 
 WINDOWS = ((2, 20), (20, 40), (40, 70))
 
 
 def blocks(values: np.ndarray, size: int = 2) -> np.ndarray:
-    """Means over consecutive blocks of ``size`` periods (axis 0)."""
-    nb = len(values) // size
-    return values[:size * nb].reshape(nb, size, *values.shape[1:]).mean(1)
+    """Means over consecutive whole blocks of ``size`` periods (axis 0)."""
+    return block_means(values, size)
 
 
 def fmt(b: np.ndarray) -> str:
-    return ", ".join(f"{m:.1f} ± {e:.1f}" for m, e in zip(b.mean(0), b.std(0, ddof=1) / np.sqrt(len(b))))
+    return ", ".join(f"{m:.1f} ± {e:.1f}" for m, e in zip(b.mean(0), standard_error(b, axis=0)))
 
 
 def main(run_dir: str, windows=WINDOWS, size: int = 2) -> None:
@@ -45,7 +45,7 @@ def main(run_dir: str, windows=WINDOWS, size: int = 2) -> None:
             bl = blocks(vz[(start >= a) & (start < b)], size)
             lag = bl[:, 2] - bl[:, 0]
             print(f"  {a}-{b} T ({len(bl)} blocks of {size} T): {fmt(bl)}; wall layer - centre "
-                  f"{lag.mean():.1f} ± {lag.std(ddof=1) / np.sqrt(len(lag)):.1f}")
+                  f"{lag.mean():.1f} ± {standard_error(lag):.1f}")
     f = frame_fields(fields, "tube")
     start = f.period_start.values / T
     print("tube frame, under the tube's end, 40-70 T, annuli 3.1 to 8.1 mm [mm/s]:")

@@ -13,13 +13,14 @@ of period k); "gained" is the last value over the t = 0 count.
 """
 
 import argparse
-import math
 import os
 import sys
 import textwrap
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the working tree's analysis
 
 os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
 
@@ -51,8 +52,10 @@ def read_series(path: Path) -> dict:
 
 def period_means(s: dict) -> dict:
     """{key: [value at t = 0, mean of period 1, 2, ...]} over whole periods only."""
+    from analysis.arithmetic import whole_periods  # noqa: PLC0415  (xarray only where it is needed)
+
     t, T = s["time"], s["T"]
-    n = int(math.floor(t[-1] / T + 1e-6))
+    n = whole_periods(t, T, eps=1e-6)
     out = {}
     for k in KEYS:
         vals = [float(s[k][0])]
@@ -65,8 +68,10 @@ def period_means(s: dict) -> dict:
 
 def at_period_starts(s: dict) -> list:
     """Grains in the tube at t = kT, k = 0, 1, ...: the drive's phase of t = 0 (phase-locked)."""
+    from analysis.arithmetic import whole_periods  # noqa: PLC0415  (xarray only where it is needed)
+
     t, T = s["time"], s["T"]
-    n = int(math.floor(t[-1] / T + 1e-6))
+    n = whole_periods(t, T, eps=1e-6)
     return [float(s["tube_particles"][int(np.argmin(np.abs(t - k * T)))]) for k in range(n + 1)]
 
 

@@ -643,6 +643,13 @@ def read_taichi_series(nc: Path) -> dict:
                 ("time", "tube_z", "column_height", "bed_height", "tube_mean_vz") if k in ds}
 
 
+def periods_begun(t, T: float) -> int:
+    """The periods the times ``t`` reach into, the last one maybe not whole: ceil(t_max / T - 1e-9)
+    (a series that ends within rounding of kT has begun k periods; analysis/arithmetic.py's
+    tolerance, written out here: this script needs only numpy and matplotlib)."""
+    return int(math.ceil(float(np.max(t)) / T - 1e-9))
+
+
 def period_numbers(s: dict, T: float, period: int = 0) -> dict:
     t = s["time"]
     sel = (t >= period * T) & (t <= (period + 1) * T)
@@ -713,11 +720,11 @@ def cmd_plot(args) -> None:
     fig.tight_layout()
     fig.savefig(args.fig, dpi=130)
     print(f"wrote {args.fig}")
-    numbers = {"lammps": {p: period_numbers(lam, T, p) for p in range(int(math.ceil(tl.max() - 1e-9)))}}
+    numbers = {"lammps": {p: period_numbers(lam, T, p) for p in range(periods_begun(lam["time"], T))}}
     if tai is not None:
-        numbers["taichi"] = {p: period_numbers(tai, T, p) for p in range(int(math.ceil(tai["time"].max() / T - 1e-9)))}
+        numbers["taichi"] = {p: period_numbers(tai, T, p) for p in range(periods_begun(tai["time"], T))}
     for label, ex in extras.items():
-        numbers[label] = {p: period_numbers(ex, T, p) for p in range(int(math.ceil(ex["time"].max() / T - 1e-9)))}
+        numbers[label] = {p: period_numbers(ex, T, p) for p in range(periods_begun(ex["time"], T))}
     numbers["lammps_t0"] = {k: float(lam[k][0]) for k in ("column_height", "bed_height")}
     if tai is not None:
         numbers["taichi_t0"] = {k: float(tai[k][0]) for k in ("column_height", "bed_height")}
@@ -756,8 +763,7 @@ def cmd_grid(args) -> None:
                 col, ls = next(other), "-."
             for i, key in enumerate(("column_height", "bed_height", "tube_mean_vz")):
                 axes[i, j].plot(ser["time"] / T, 1e3 * ser[key], color=col, ls=ls, lw=1.3, label=label)
-            numbers[f"{title} | {label}"] = {p: period_numbers(ser, T, p) for p in
-                                              range(int(math.ceil(ser["time"].max() / T - 1e-9)))}
+            numbers[f"{title} | {label}"] = {p: period_numbers(ser, T, p) for p in range(periods_begun(ser["time"], T))}
         tf = np.linspace(0.0, 2.0 * T, 400)
         axes[0, j].plot(tf / T, 1e3 * drive.z(tf), color="0.6", lw=0.8, label="tube's lower end")
         axes[2, j].plot(tf / T, 1e3 * drive.v(tf), color="0.6", lw=0.8, label="tube velocity")
