@@ -105,10 +105,14 @@ def another_codes_digest(path: Path) -> bool:
         (path / f"{code}_timeseries.csv").exists() for code in ("liggghts", "lammps"))
 
 
+def our_runs(paths) -> list[Path]:
+    """This code's runs and digests among ``paths``, in the order of their names."""
+    return sorted((p for p in map(Path, paths) if not another_codes_digest(p)), key=lambda p: p.name)
+
+
 def table(paths) -> pd.DataFrame:
     """The verdict on every control of this code among ``paths``, in the order of their names."""
-    paths = sorted((p for p in map(Path, paths) if not another_codes_digest(p)), key=lambda p: p.name)
-    rows = [r for r in map(control_row, paths) if r is not None]
+    rows = [r for r in map(control_row, our_runs(paths)) if r is not None]
     return pd.DataFrame(rows)
 
 
@@ -136,7 +140,7 @@ def figure(paths, out: Path) -> None:
     from .rise import run_rise_measures
 
     fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
-    for path in sorted(map(Path, paths), key=lambda p: p.name):
+    for path in our_runs(paths):
         run = load_run(path)
         if not is_control(run.spec):
             continue

@@ -82,3 +82,15 @@ def test_the_two_code_verdicts_read_our_digest_as_analysis_verdict_does():
     assert cells[2] == f"{row['first']}–{row['last']}"
     assert cells[3] == f"{row['R']:.1f} ± {row['SE']:.1f}" and cells[4] == f"{row['s']:+.2f} ± {row['SE_s']:.2f}"
     assert cells[5].startswith(row["verdict"])
+
+
+def test_the_cross_check_page_quotes_the_1mm_ensembles_as_their_digests_give():
+    """docs/CROSSCHECK.md's two-code tables at 1 mm are what ensemble_compare prints from the
+    six digests in results/."""
+    pytest.importorskip("xarray")
+    cmp = module("ensemble_compare")
+    groups = {label: [str(ROOT / "results" / f"X1_{code}_k{k}") for k in range(3)]
+              for label, code in (("ours", "ours"), ("LIGGGHTS", "lig"))}
+    page = (ROOT / "docs" / "CROSSCHECK.md").read_text()
+    for table in (cmp.markdown(groups, 7), cmp.verdicts(groups, 7)):
+        assert table.count("\n") >= 4 and table in page
