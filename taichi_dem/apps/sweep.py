@@ -9,6 +9,11 @@ Each run is ``python -m taichi_dem.run`` in a subprocess on a worker, writing to
 resumed, a failed one is reported with its reason without stopping the others; one held by
 another process (its run lock, taichi_dem/recording/lock.py) is left alone and reported. A second
 sweep on the same ``OUT`` is refused (exit 2): ``OUT/sweep.lock``.
+A worker that dies mid-run takes its run's process with it (Linux: PR_SET_PDEATHSIG), so the
+run's lock is released; Dask retries the task on another worker (up to
+``distributed.scheduler.allowed-failures`` times), which resumes the run from its last
+checkpoint. A sweep started again after its own process died skips the complete runs and
+resumes the others.
 ``OUT/sweep.json`` lists every run with its axis values and state.
 """
 
@@ -22,6 +27,30 @@ from .catalog import resolve
 from .cli import fail, make_parser
 from .sweep_spec import load_sweep_spec
 
+LOCK_GRACE_S = 5.0  # how long a run's lock held by another process is waited for before it is left alone
+
+
+def _die_with_parent(platform: str):
+    """A preexec_fn that makes the run's process die (SIGKILL) when the worker thread that
+    started it ends, however it ends: a worker killed mid-run must not leave its run going
+    on, holding the run's lock, while Dask retries the task elsewhere. Linux only (prctl
+    PR_SET_PDEATHSIG); elsewhere None (the run outlives a killed worker)."""
+    if not platform.startswith("linux"):
+        return None
+    import ctypes
+    import os
+    import signal
+
+    prctl = ctypes.CDLL(None, use_errno=True).prctl  # looked up here: the child only calls it
+    parent = os.getpid()
+
+    def set_pdeathsig():
+        prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG
+        if os.getppid() != parent:  # the worker died before the prctl took effect
+            os._exit(1)
+
+    return set_pdeathsig
+
 
 def execute_run(spec_json: str, run_dir: str, threads: int, cache: str | None) -> dict:
     """Run (or skip, or resume) one run in a subprocess; runs on a Dask worker. The decision
@@ -29,6 +58,7 @@ def execute_run(spec_json: str, run_dir: str, threads: int, cache: str | None) -
     process is left alone ("locked")."""
     import subprocess as _sp
     import sys as _sys
+    import time as _time
     from pathlib import Path as _Path
 
     from taichi_dem.recording.atomic import DamagedFile
@@ -37,10 +67,16 @@ def execute_run(spec_json: str, run_dir: str, threads: int, cache: str | None) -
 
     out = _Path(run_dir)
     lock = DirLock(out)
-    try:
-        lock.acquire(claim=False)  # a look: the run records itself
-    except Locked as err:
-        return {"run_dir": run_dir, "action": "left alone", "state": "locked", "reason": str(err)}
+    deadline = _time.monotonic() + LOCK_GRACE_S
+    while True:
+        try:
+            lock.acquire(claim=False)  # a look: the run records itself
+            break
+        except Locked as err:
+            # a run whose worker just died may still be exiting (its lock not yet released)
+            if _time.monotonic() >= deadline:
+                return {"run_dir": run_dir, "action": "left alone", "state": "locked", "reason": str(err)}
+            _time.sleep(0.1)
     try:
         try:
             status = read_status(out)
@@ -58,7 +94,7 @@ def execute_run(spec_json: str, run_dir: str, threads: int, cache: str | None) -
     cmd += ["--resume"] if resume else (["--force"] if status is not None else [])
     if cache:
         cmd += ["--cache", cache]
-    res = _sp.run(cmd, capture_output=True, text=True)
+    res = _sp.run(cmd, capture_output=True, text=True, preexec_fn=_die_with_parent(_sys.platform))
     try:
         status = read_status(out) or {}
     except DamagedFile:
@@ -174,7 +210,10 @@ def run_all(args, sweep, runs, out: Path) -> int:
         try:
             res = fut.result()
         except Exception as err:  # the worker itself failed: report, go on
-            res = {"state": "failed", "action": "ran", "reason": f"{type(err).__name__}: {err}"}
+            reason = f"{type(err).__name__}: {err}"
+            if type(err).__name__ == "KilledWorker":  # lost more workers than allowed-failures allows
+                reason += "; start the sweep again to resume it from its checkpoint"
+            res = {"state": "failed", "action": "ran", "reason": reason}
         results[r.run_id] = {k: v for k, v in res.items() if k != "run_dir"}
         write_index(out, sweep, runs, results)
         point = ", ".join(f"{k}={v}" for k, v in r.point.items())
