@@ -69,6 +69,7 @@ def parent_of(pid):
         return int(f.read().rsplit(")", 1)[1].split()[1])
 
 
+@pytest.mark.slow  # its idle wall time is not measured yet (37 min on two loaded cores at nice 19)
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the run dies with its worker on Linux only")
 def test_sweep_survives_a_killed_scheduler_and_a_killed_worker(tmp_path, cache_dir):
     sweep_file = tmp_path / "sweep.json"
