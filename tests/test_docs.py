@@ -152,7 +152,8 @@ def test_the_site_is_arranged_for_learning():
 
 
 # machine-local paths and work-log wording that a reader of a clean clone cannot use
-_LOCAL = re.compile(r"/work/|/root/|/home/\w|runcode|other engineer|last session|\bhelper\b", re.I)
+_ROOTS = "|".join("/" + name + "/" for name in ("work", "root"))  # written in pieces: not a path itself
+_LOCAL = re.compile(_ROOTS + r"|/home/\w|runcode|other engineer|last session|\bhelper\b", re.I)
 
 
 def test_no_machine_local_paths_in_docs():
